@@ -1,0 +1,151 @@
+# modicas - top-level, non-recursive GNU Makefile.
+#
+#   make            build everything into build/ (same as `make all`)
+#   make test       install dependencies if missing, build, run every test
+#                   (unit tests, the same unit tests under ASan+UBSan, tool tests)
+#   make bench      build and run the benchmarks, JSON into build/bench/
+#   make demo       the main job (see README.md)
+#   make asan       build and run the unit tests under ASan + UBSan only
+#   make clean      remove build/
+#
+# Out-of-tree: every object lands under build/, with automatic header
+# dependencies (-MMD -MP). C11 for firmware/, hal/, sim_hal/; C++17 for
+# host_tools/, tests/, bench/. Warnings are errors everywhere.
+
+SHELL := /bin/bash
+.DEFAULT_GOAL := all
+
+BUILD   ?= build
+OBJ     := $(BUILD)/obj
+ASANOBJ := $(BUILD)/asan
+BIN     := $(BUILD)/bin
+
+CC  ?= cc
+CXX ?= c++
+ifeq ($(origin CC),default)
+CC := gcc
+endif
+ifeq ($(origin CXX),default)
+CXX := g++
+endif
+
+WARN     := -Wall -Wextra -Werror
+OPT      ?= -O2 -g
+CPPFLAGS := -Ifirmware -Ihal -Iproto -Isim_hal -MMD -MP
+CFLAGS   := -std=c11 $(WARN) $(OPT) -D_POSIX_C_SOURCE=200809L -fno-fast-math
+CXXFLAGS := -std=c++17 $(WARN) $(OPT) -I/usr/include/eigen3 -fno-fast-math
+LDLIBS_C := -lm
+
+SANFLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
+
+GTEST_LIBS  := -lgtest -lgtest_main -pthread
+MUJOCO_LIBS := -lmujoco
+KDL_CFLAGS  := $(shell pkg-config --cflags orocos-kdl 2>/dev/null)
+KDL_LIBS    := $(shell pkg-config --libs orocos-kdl 2>/dev/null || echo -lorocos-kdl)
+
+# ---- sources ---------------------------------------------------------------
+KIN_SRC  := $(wildcard firmware/kin/*.c)
+KIN_OBJ  := $(KIN_SRC:%.c=$(OBJ)/%.o)
+KIN_AOBJ := $(KIN_SRC:%.c=$(ASANOBJ)/%.o)
+KIN_LIB  := $(BUILD)/lib/libmodicas_kin.a
+
+UNIT_SRC  := $(wildcard tests/unit/*.cpp)
+UNIT_OBJ  := $(UNIT_SRC:%.cpp=$(OBJ)/%.o)
+UNIT_AOBJ := $(UNIT_SRC:%.cpp=$(ASANOBJ)/%.o)
+
+KINTOOL_SRC := $(wildcard host_tools/modicas-kin/*.cpp)
+KINTOOL_OBJ := $(KINTOOL_SRC:%.cpp=$(OBJ)/%.o)
+
+BENCH_KIN_SRC := bench/bench_kin.cpp
+BENCH_KIN_OBJ := $(BENCH_KIN_SRC:%.cpp=$(OBJ)/%.o)
+
+PROGRAMS := $(BIN)/unit_tests $(BIN)/modicas-kin $(BIN)/bench_kin
+
+# ---- top-level targets -------------------------------------------------------
+.PHONY: all test unit asan tooltests bench demo clean deps
+
+all: $(PROGRAMS)
+
+deps:
+	@bash scripts/install-deps.sh
+
+# `make test` brings its own dependencies, then builds in a second make so
+# that pkg-config answers are taken after the install.
+test: deps
+	@$(MAKE) --no-print-directory unit asan tooltests
+	@echo "make test: all test suites passed"
+
+unit: $(BIN)/unit_tests
+	@echo "== unit tests (sim_hal/models and reference data as oracles) =="
+	$(BIN)/unit_tests --gtest_brief=1
+
+asan: $(BIN)/unit_tests_asan
+	@echo "== unit tests under AddressSanitizer + UndefinedBehaviorSanitizer =="
+	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  $(BIN)/unit_tests_asan --gtest_brief=1
+
+tooltests: $(BIN)/modicas-kin
+	@echo "== command-line tool tests =="
+	bash tests/tools/test_modicas_kin.sh $(BIN)/modicas-kin
+
+bench: deps
+	@$(MAKE) --no-print-directory $(BIN)/bench_kin
+	@mkdir -p $(BUILD)/bench
+	$(BIN)/bench_kin --out $(BUILD)/bench/kin.json
+
+demo: deps
+	@$(MAKE) --no-print-directory all
+	@bash scripts/demo.sh $(BUILD)
+
+clean:
+	rm -rf $(BUILD)
+
+# ---- libraries and programs -------------------------------------------------
+$(KIN_LIB): $(KIN_OBJ)
+	@mkdir -p $(@D)
+	$(AR) rcs $@ $^
+
+$(BUILD)/lib/libmodicas_kin_asan.a: $(KIN_AOBJ)
+	@mkdir -p $(@D)
+	$(AR) rcs $@ $^
+
+$(BIN)/unit_tests: $(UNIT_OBJ) $(KIN_LIB)
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS) -o $@ $(UNIT_OBJ) $(KIN_LIB) $(MUJOCO_LIBS) $(GTEST_LIBS) $(LDLIBS_C)
+
+$(BIN)/unit_tests_asan: $(UNIT_AOBJ) $(BUILD)/lib/libmodicas_kin_asan.a
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS) $(SANFLAGS) -o $@ $(UNIT_AOBJ) $(BUILD)/lib/libmodicas_kin_asan.a \
+	  $(MUJOCO_LIBS) $(GTEST_LIBS) $(LDLIBS_C)
+
+$(BIN)/modicas-kin: $(KINTOOL_OBJ) $(KIN_LIB)
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS) -o $@ $(KINTOOL_OBJ) $(KIN_LIB) $(LDLIBS_C)
+
+$(BIN)/bench_kin: $(BENCH_KIN_OBJ) $(KIN_LIB)
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS) -o $@ $(BENCH_KIN_OBJ) $(KIN_LIB) $(KDL_LIBS) $(LDLIBS_C)
+
+# ---- pattern rules ------------------------------------------------------------
+# Unit tests find the MJCF model relative to the repository root.
+$(OBJ)/tests/%.o: CPPFLAGS += -DMODICAS_SOURCE_DIR=\"$(CURDIR)\"
+$(ASANOBJ)/tests/%.o: CPPFLAGS += -DMODICAS_SOURCE_DIR=\"$(CURDIR)\"
+$(OBJ)/bench/%.o: CXXFLAGS += $(KDL_CFLAGS)
+
+$(OBJ)/%.o: %.c
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
+
+$(OBJ)/%.o: %.cpp
+	@mkdir -p $(@D)
+	$(CXX) $(CPPFLAGS) $(CXXFLAGS) -c $< -o $@
+
+$(ASANOBJ)/%.o: %.c
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) $(CFLAGS) $(SANFLAGS) -c $< -o $@
+
+$(ASANOBJ)/%.o: %.cpp
+	@mkdir -p $(@D)
+	$(CXX) $(CPPFLAGS) $(CXXFLAGS) $(SANFLAGS) -c $< -o $@
+
+-include $(shell find $(BUILD) -name '*.d' 2>/dev/null)
