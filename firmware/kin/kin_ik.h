@@ -84,7 +84,7 @@ typedef struct {
 } kin_adjoint_params;
 
 /* Defaults: qdot_max = 1.0 rad/s at v_max = 0.25, eps_wrist = 1e-9,
- * eps_type_b = 1e-9. */
+  * eps_type_b = 1e-6, dt = 0 (set dt to the control period). */
 void kin_adjoint_params_default(kin_adjoint_params *p);
 
 typedef enum {
