@@ -32,7 +32,7 @@ endif
 WARN     := -Wall -Wextra -Werror
 OPT      ?= -O2 -g
 CPPFLAGS := -Ifirmware -Ihal -Iproto -Isim_hal -MMD -MP
-CFLAGS   := -std=c11 $(WARN) $(OPT) -D_POSIX_C_SOURCE=200809L -fno-fast-math
+CFLAGS   := -std=c11 $(WARN) $(OPT) -D_GNU_SOURCE -fno-fast-math
 CXXFLAGS := -std=c++17 $(WARN) $(OPT) -I/usr/include/eigen3 -fno-fast-math
 LDLIBS_C := -lm
 
@@ -49,6 +49,22 @@ KIN_OBJ  := $(KIN_SRC:%.c=$(OBJ)/%.o)
 KIN_AOBJ := $(KIN_SRC:%.c=$(ASANOBJ)/%.o)
 KIN_LIB  := $(BUILD)/lib/libmodicas_kin.a
 
+# The firmware proper (C11): runtime, comm, controllers, sensor loops, HAL.
+FW_SRC  := $(wildcard firmware/core/*.c firmware/comm/*.c firmware/control/*.c \
+                      firmware/fts/*.c firmware/nav/*.c firmware/vf/*.c hal/*.c)
+FW_OBJ  := $(FW_SRC:%.c=$(OBJ)/%.o)
+FW_AOBJ := $(FW_SRC:%.c=$(ASANOBJ)/%.o)
+FW_LIB  := $(BUILD)/lib/libmodicas_fw.a
+
+# The simulated hardware (C11): the MuJoCo plant and its renderer.
+SIM_SRC  := $(wildcard sim_hal/*.c)
+SIM_OBJ  := $(SIM_SRC:%.c=$(OBJ)/%.o)
+SIM_AOBJ := $(SIM_SRC:%.c=$(ASANOBJ)/%.o)
+SIM_LIB  := $(BUILD)/lib/libmodicas_sim.a
+SIM_LIBS := -lmujoco -lEGL -lOpenGL -lpng -lz
+
+FW_LIBS := -linih -lpthread -lm
+
 UNIT_SRC  := $(wildcard tests/unit/*.cpp)
 UNIT_OBJ  := $(UNIT_SRC:%.cpp=$(OBJ)/%.o)
 UNIT_AOBJ := $(UNIT_SRC:%.cpp=$(ASANOBJ)/%.o)
@@ -59,7 +75,7 @@ KINTOOL_OBJ := $(KINTOOL_SRC:%.cpp=$(OBJ)/%.o)
 BENCH_KIN_SRC := bench/bench_kin.cpp
 BENCH_KIN_OBJ := $(BENCH_KIN_SRC:%.cpp=$(OBJ)/%.o)
 
-PROGRAMS := $(BIN)/unit_tests $(BIN)/modicas-kin $(BIN)/bench_kin
+PROGRAMS := $(BIN)/modicasd $(BIN)/unit_tests $(BIN)/modicas-kin $(BIN)/bench_kin
 
 # ---- top-level targets -------------------------------------------------------
 .PHONY: all test unit asan tooltests bench demo clean deps
@@ -109,14 +125,40 @@ $(BUILD)/lib/libmodicas_kin_asan.a: $(KIN_AOBJ)
 	@mkdir -p $(@D)
 	$(AR) rcs $@ $^
 
-$(BIN)/unit_tests: $(UNIT_OBJ) $(KIN_LIB)
+$(FW_LIB): $(FW_OBJ)
 	@mkdir -p $(@D)
-	$(CXX) $(CXXFLAGS) -o $@ $(UNIT_OBJ) $(KIN_LIB) $(MUJOCO_LIBS) $(GTEST_LIBS) $(LDLIBS_C)
+	$(AR) rcs $@ $^
 
-$(BIN)/unit_tests_asan: $(UNIT_AOBJ) $(BUILD)/lib/libmodicas_kin_asan.a
+$(BUILD)/lib/libmodicas_fw_asan.a: $(FW_AOBJ)
 	@mkdir -p $(@D)
-	$(CXX) $(CXXFLAGS) $(SANFLAGS) -o $@ $(UNIT_AOBJ) $(BUILD)/lib/libmodicas_kin_asan.a \
-	  $(MUJOCO_LIBS) $(GTEST_LIBS) $(LDLIBS_C)
+	$(AR) rcs $@ $^
+
+$(SIM_LIB): $(SIM_OBJ)
+	@mkdir -p $(@D)
+	$(AR) rcs $@ $^
+
+$(BUILD)/lib/libmodicas_sim_asan.a: $(SIM_AOBJ)
+	@mkdir -p $(@D)
+	$(AR) rcs $@ $^
+
+ALL_LIBS      := $(FW_LIB) $(SIM_LIB) $(KIN_LIB)
+ALL_LIBS_ASAN := $(BUILD)/lib/libmodicas_fw_asan.a $(BUILD)/lib/libmodicas_sim_asan.a \
+                 $(BUILD)/lib/libmodicas_kin_asan.a
+# The firmware and the plant refer to each other only through the HAL
+# registry; --start-group lets the linker resolve that in any order.
+LINK_ALL      = -Wl,--start-group $(1) -Wl,--end-group $(SIM_LIBS) $(FW_LIBS)
+
+$(BIN)/modicasd: $(OBJ)/firmware/modicasd.o $(ALL_LIBS)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -o $@ $< $(call LINK_ALL,$(ALL_LIBS))
+
+$(BIN)/unit_tests: $(UNIT_OBJ) $(ALL_LIBS)
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS) -o $@ $(UNIT_OBJ) $(call LINK_ALL,$(ALL_LIBS)) $(GTEST_LIBS)
+
+$(BIN)/unit_tests_asan: $(UNIT_AOBJ) $(ALL_LIBS_ASAN)
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS) $(SANFLAGS) -o $@ $(UNIT_AOBJ) $(call LINK_ALL,$(ALL_LIBS_ASAN)) $(GTEST_LIBS)
 
 $(BIN)/modicas-kin: $(KINTOOL_OBJ) $(KIN_LIB)
 	@mkdir -p $(@D)
@@ -127,9 +169,12 @@ $(BIN)/bench_kin: $(BENCH_KIN_OBJ) $(KIN_LIB)
 	$(CXX) $(CXXFLAGS) -o $@ $(BENCH_KIN_OBJ) $(KIN_LIB) $(KDL_LIBS) $(LDLIBS_C)
 
 # ---- pattern rules ------------------------------------------------------------
-# Unit tests find the MJCF model relative to the repository root.
+# Unit tests find the MJCF model relative to the repository root; the plant
+# has the model's path built in (overridable with [hal] model).
 $(OBJ)/tests/%.o: CPPFLAGS += -DMODICAS_SOURCE_DIR=\"$(CURDIR)\"
 $(ASANOBJ)/tests/%.o: CPPFLAGS += -DMODICAS_SOURCE_DIR=\"$(CURDIR)\"
+$(OBJ)/sim_hal/%.o: CPPFLAGS += -DMODICAS_MODEL_PATH=\"$(CURDIR)/sim_hal/models/pa10_6c.xml\"
+$(ASANOBJ)/sim_hal/%.o: CPPFLAGS += -DMODICAS_MODEL_PATH=\"$(CURDIR)/sim_hal/models/pa10_6c.xml\"
 $(OBJ)/bench/%.o: CXXFLAGS += $(KDL_CFLAGS)
 
 $(OBJ)/%.o: %.c

@@ -32,6 +32,9 @@ DEB_PACKAGES=(
   qemu-system-x86     # the VM that runs the vcan tests
   linux-image-amd64   # a Debian kernel with vcan for that VM
   libegl1             # offscreen rendering (EGL, surfaceless)
+  libegl-dev
+  libgl-dev
+  libopengl-dev
   libegl-mesa0
   libgl1-mesa-dri
   libpng-dev          # PNG snapshots

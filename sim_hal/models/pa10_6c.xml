@@ -49,7 +49,8 @@
   uncertain by a factor 10) is the joint armature: 0.75, 0.75, 0.2125, 0.00575,
   0.00575, 0.00575 kg m^2 for S1, S2, E1, W1, W2, W3.
   Joint damping (viscous friction, [N m s/rad]) is a modest guess: 2.0, 2.0,
-  1.0, 0.2, 0.2, 0.2. No actuators yet (a later task adds them).
+  1.0, 0.2, 0.2, 0.2. Actuators, brakes, navigation and rendering: see
+  "Plant additions" below.
 
   Simulation options:
     timestep 0.00065 s: the PA10 servo's inner loop rate, 1538 Hz
@@ -85,6 +86,28 @@
       sensor (no joint), origin at the ft_site plane.
     site "tcp": the tool tip, 0.10 m along flange z from the flange (0.03 m
       sensor + 0.07 m handle and tip), axes parallel to the flange frame.
+
+  Plant additions (sim_hal/mujoco_plant.c, docs/plant.md):
+    actuators: one <motor> per joint, gear 1, ctrlrange = the data sheet's
+      torque limits (S1, S2 200 N m; E1 80; W1, W2 15; W3 10). The plant's
+      PI velocity servo (in C, every MuJoCo step) writes their ctrl.
+    brakes: one joint equality per joint ("S1_brake" .. "W3_brake"), inactive
+      in the file. The plant activates one to apply that brake and sets its
+      polycoef[0] to the angle at which it engaged (a single-joint equality
+      locks the joint to qpos0 + polycoef[0], and qpos0 = 0 here). The brake
+      is a rigid lock, no slip torque: the PA10's brakes are holding brakes.
+      solref 0.002 (>= 2 timesteps), solimp 0.999/0.9999: the lock yields
+      2e-7 rad under the arm's full gravity load instead of the 1e-3 rad of
+      MuJoCo's default softness.
+    navigation: mocap body "patient" (a visual box; moved by writing
+      mocap_pos) with the marker site "patient_marker" on its top; the tool
+      marker site "tool_marker" on the handle; the camera site "nav_camera"
+      (computer-vision convention: z along the line of sight, x to the
+      right, y down in the image) at (1.6, -1.0, 1.5) m, looking at
+      (0.6, 0, 0.4) m.
+    rendering: camera "view34" (a 3/4 view of arm and patient), a skybox,
+      a checker floor (the "floor" plane; visual only like every geom here)
+      and two lights. The offscreen buffer is 1280 x 960.
 -->
 <mujoco model="pa10_6c">
   <compiler angle="radian" inertiafromgeom="false"/>
@@ -98,11 +121,39 @@
 
   <visual>
     <global offwidth="1280" offheight="960"/>
+    <quality shadowsize="4096"/>
+    <headlight ambient="0.25 0.25 0.25" diffuse="0.4 0.4 0.4" specular="0.1 0.1 0.1"/>
   </visual>
 
+  <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.55 0.65 0.8"
+             rgb2="0.1 0.1 0.15" width="256" height="256"/>
+    <texture name="checker" type="2d" builtin="checker" rgb1="0.32 0.33 0.38"
+             rgb2="0.24 0.25 0.29" width="256" height="256"/>
+    <material name="floor_mat" texture="checker" texrepeat="6 6" reflectance="0.1"/>
+  </asset>
+
   <worldbody>
-    <light name="top" pos="0 0 3" dir="0 0 -1" directional="true"/>
-    <geom name="floor" type="plane" size="1.5 1.5 0.01" rgba="0.3 0.3 0.35 1"/>
+    <light name="top" pos="0 0 3" dir="0 0 -1" directional="true" castshadow="false"/>
+    <light name="key" pos="1.5 -1.5 2.5" dir="-0.5 0.5 -0.8" diffuse="0.5 0.5 0.5"
+           castshadow="true"/>
+    <geom name="floor" type="plane" size="1.5 1.5 0.01" material="floor_mat"/>
+
+    <!-- render camera: 3/4 view of the arm and the patient (MuJoCo camera
+         convention: looks along its -z, y up). -->
+    <camera name="view34" pos="1.75 -1.3 1.3" fovy="45"
+            xyaxes="0.682318 0.731055 -0.000000  -0.265564 0.247860 0.931687"/>
+
+    <!-- navigation camera (tracker) frame: z along the line of sight. -->
+    <site name="nav_camera" pos="1.6 -1.0 1.5" size="0.03" group="3" rgba="0.9 0.9 0.2 1"
+          xyaxes="0.707106781 0.707106781 0  0.434135371 -0.434135371 -0.789337038"/>
+
+    <!-- patient: a mocap body (no dofs, not part of the arm's dynamics),
+         top face at z = 0.30 m. -->
+    <body name="patient" mocap="true" pos="0.65 0 0.2">
+      <geom name="patient_v" type="box" size="0.15 0.25 0.1" rgba="0.85 0.65 0.55 1"/>
+      <site name="patient_marker" pos="0.05 -0.15 0.1" size="0.012" rgba="1 0.5 0 1"/>
+    </body>
 
     <!-- base: fixed to the world (no joint), frame {0} at the origin.
          Inertia: cylinder along z, r = 0.10, L = 0.10, centre z = 0.05. -->
@@ -206,6 +257,8 @@
                       <geom name="tip_v" type="capsule" fromto="0 0 0.06  0 0 0.07"
                             size="0.003" rgba="0.9 0.7 0.1 1"/>
                       <site name="tcp" pos="0 0 0.07" size="0.005" rgba="0 0 1 1"/>
+                      <!-- the navigation marker array on the handle's side -->
+                      <site name="tool_marker" pos="0.03 0 0.03" size="0.008" rgba="1 0.5 0 1"/>
                     </body>
                   </body>
                 </body>
@@ -216,6 +269,30 @@
       </body>
     </body>
   </worldbody>
+
+  <actuator>
+    <motor name="S1_motor" joint="S1" gear="1" ctrllimited="true" ctrlrange="-200 200"/>
+    <motor name="S2_motor" joint="S2" gear="1" ctrllimited="true" ctrlrange="-200 200"/>
+    <motor name="E1_motor" joint="E1" gear="1" ctrllimited="true" ctrlrange="-80 80"/>
+    <motor name="W1_motor" joint="W1" gear="1" ctrllimited="true" ctrlrange="-15 15"/>
+    <motor name="W2_motor" joint="W2" gear="1" ctrllimited="true" ctrlrange="-15 15"/>
+    <motor name="W3_motor" joint="W3" gear="1" ctrllimited="true" ctrlrange="-10 10"/>
+  </actuator>
+
+  <equality>
+    <joint name="S1_brake" joint1="S1" polycoef="0 0 0 0 0" active="false"
+           solref="0.002 1" solimp="0.999 0.9999 0.001"/>
+    <joint name="S2_brake" joint1="S2" polycoef="0 0 0 0 0" active="false"
+           solref="0.002 1" solimp="0.999 0.9999 0.001"/>
+    <joint name="E1_brake" joint1="E1" polycoef="0 0 0 0 0" active="false"
+           solref="0.002 1" solimp="0.999 0.9999 0.001"/>
+    <joint name="W1_brake" joint1="W1" polycoef="0 0 0 0 0" active="false"
+           solref="0.002 1" solimp="0.999 0.9999 0.001"/>
+    <joint name="W2_brake" joint1="W2" polycoef="0 0 0 0 0" active="false"
+           solref="0.002 1" solimp="0.999 0.9999 0.001"/>
+    <joint name="W3_brake" joint1="W3" polycoef="0 0 0 0 0" active="false"
+           solref="0.002 1" solimp="0.999 0.9999 0.001"/>
+  </equality>
 
   <sensor>
     <force name="ft_force" site="ft_site"/>

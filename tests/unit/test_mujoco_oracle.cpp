@@ -230,7 +230,18 @@ TEST(MujocoModel, LoadsWithSixNamedHingesAndDataSheetRanges) {
   ASSERT_EQ(mj.m->njnt, 6);
   ASSERT_EQ(mj.m->nq, 6);
   ASSERT_EQ(mj.m->nv, 6);
-  EXPECT_EQ(mj.m->nu, 0) << "no actuators yet";
+  // One motor per joint (the plant's servo torque, sim_hal/mujoco_plant.c):
+  // gear 1, ctrlrange = the data sheet's torque limits.
+  constexpr std::array<double, 6> kTorqueLimit = {200, 200, 80, 15, 15, 10};
+  ASSERT_EQ(mj.m->nu, 6);
+  for (int a = 0; a < 6; a++) {
+    EXPECT_EQ(mj.m->actuator_trntype[a], mjTRN_JOINT) << "actuator " << a;
+    EXPECT_EQ(mj.m->actuator_trnid[2 * a], a) << "actuator " << a << " drives joint " << a;
+    EXPECT_EQ(mj.m->actuator_gear[6 * a], 1.0) << "actuator " << a;
+    EXPECT_EQ(mj.m->actuator_ctrllimited[a], 1) << "actuator " << a;
+    EXPECT_EQ(mj.m->actuator_ctrlrange[2 * a], -kTorqueLimit[a]) << "actuator " << a;
+    EXPECT_EQ(mj.m->actuator_ctrlrange[2 * a + 1], kTorqueLimit[a]) << "actuator " << a;
+  }
   for (int i = 0; i < 6; i++) {
     SCOPED_TRACE(kJointNames[i]);
     const int j = mj.id(mjOBJ_JOINT, kJointNames[i]);

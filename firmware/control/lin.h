@@ -1,0 +1,125 @@
+/*
+ * lin.h - Cartesian position controller, LIN (thesis 4.5.4, Fig. 4.15).
+ *
+ * The TCP moves on a straight line from its current pose to a target pose;
+ * the orientation turns about one fixed axis (quaternion slerp [89]); both
+ * follow the same minimal-time cubic polynomial [65]
+ *     s(t) = 3 u^2 - 2 u^3,  u = t / T,   s' = 6 u (1 - u) / T,  s'' = 6 (1 - 2u) / T^2,
+ * so the peak speed is 1.5 L / T (at u = 1/2) and the peak acceleration
+ * 6 L / T^2 (at the ends). T is the smallest time with
+ *     1.5 L / T <= lin_v_max,  6 L / T^2 <= lin_a_max,
+ *     1.5 theta / T <= lin_w_max,  6 theta / T^2 <= lin_alpha_max,
+ * L = |p1 - p0| [m], theta the rotation angle [rad] (shorter arc).
+ *
+ * Reference: p_ref = p0 + s (p1 - p0), R_ref = R(slerp(q0, q1, s)); the
+ * reference twist is s' [p1 - p0; theta a] with a the rotation axis in
+ * the base frame (slerp turns about a fixed axis).
+ *
+ * Control law, the quaternion feedback of [40] (Caccavale/Siciliano): the
+ * twist command
+ *     x = [ v_ff + kp_lin (p_ref - p) ;  w_ff + ko_lin e_o ],
+ *     e_o = kin_orientation_error_base(R_ref, R)   (rotation vector from the
+ *           measured TCP orientation to the reference, base frame, (5.10)-(5.13)),
+ * then joint velocities by the SR inverse p->ik_lin (thesis chapter 6). As in
+ * PTP the feed-forward is the secant over the coming cycle (the drive holds
+ * the command for dt): v_ff = (p_ref(t + dt) - p_ref(t)) / dt, w_ff likewise.
+ *
+ * The check (outside the cycle) is the expensive part: besides finiteness,
+ * an orthonormal rotation (1e-6, det +1) and the workspace (wrist centre
+ * within l2 + l3 - ws_margin of the shoulder; TCP z >= ws_floor_z, enough
+ * for the whole line because z is linear along it), it SIMULATES the
+ * controller on an ideal arm (q += qd h) from the current measured q, with
+ * n = max(lin_check_samples, ceil(T / dt)) steps of h = T / n, and rejects
+ *   - a joint leaving [q_min + q_margin, q_max - q_margin]  CTL_E_PATH_LIMIT
+ *   - a joint speed above qd_max                             CTL_E_VEL_LIMIT
+ *   - a joint acceleration above qdd_max                     CTL_E_ACC_LIMIT
+ *   - a final pose error above lin_check_tol_pos/_ori         CTL_E_UNREACHABLE
+ * naming the joint and the sample. Cost: n forward kinematics and inverses,
+ * about 1-3 us each: a few milliseconds for a long line.
+ * The check is only valid for the q it was given: the state manager starts
+ * LIN through the Init (hold) sub-state, so the arm rests where it was
+ * checked. lin_start() plans again from the measured pose at start.
+ *
+ * State diagram:
+ *
+ *   lin_init() --> IDLE --lin_start()/lin_set()--> MOVING --(tau >= T and
+ *         |p1 - p| < lin_tol_pos and |e_o(R1, R)| < lin_tol_ori)--> DONE
+ *                                    ^                               |
+ *                                    +--------- lin_set() -----------+
+ *   MOVING: follows the reference; DONE: holds the target, done = 1.
+ *   lin_set() while moving plans from the MEASURED pose with zero reference
+ *   velocity (a Cartesian re-plan from a moving reference would need a
+ *   non-rest polynomial); the velocity step this causes is turned into a
+ *   ramp by the safety layer's acceleration limit. The host normally waits
+ *   for TSK-DONE before the next LIN.
+ */
+#ifndef MODICAS_LIN_H
+#define MODICAS_LIN_H
+
+#include <stddef.h>
+
+#include "control/ctl_params.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* An accepted LIN command (filled by lin_check). */
+typedef struct {
+    kin_pose target;    /* base_T_tcp at the end [m, rotation matrix] */
+    double T;           /* duration planned by the check [s] (information) */
+} lin_cmd;
+
+typedef struct {
+    kin_vec3 p0, p1;    /* start and target position [m] */
+    kin_quat q0, q1;    /* start and target orientation, q1 on q0's hemisphere */
+    kin_mat3 R1;        /* target rotation */
+    kin_vec3 axis;      /* rotation axis in the base frame (unit; 0 if theta = 0) */
+    double L;           /* path length [m] */
+    double theta;       /* rotation angle [rad], in [0, pi] */
+    double T;           /* duration [s] */
+    double t_plan;      /* controller time where the plan starts [s] */
+    int active;
+    int done;
+} lin_state;
+
+/* Target as a pose. CTL_OK (cmd filled) or CTL_E_INVAL, CTL_E_NOT_FINITE,
+ * CTL_E_NOT_ROTATION, CTL_E_WORKSPACE, CTL_E_PATH_LIMIT, CTL_E_VEL_LIMIT,
+ * CTL_E_ACC_LIMIT, CTL_E_UNREACHABLE (+ why). js: the measured state the
+ * line will start from. */
+int lin_check(const ctl_params *p, const ctl_joint_state *js, const kin_pose *target,
+              lin_cmd *cmd, char *why, size_t why_len);
+
+/* Target as position [m] and roll-pitch-yaw [rad], R = Rz(yaw) Ry(pitch)
+ * Rx(roll) (kin_rpy_to_rot); otherwise as lin_check. */
+int lin_check_rpy(const ctl_params *p, const ctl_joint_state *js, const double pos[3],
+                  double roll, double pitch, double yaw, lin_cmd *cmd, char *why,
+                  size_t why_len);
+
+void lin_init(lin_state *s);
+
+/* Enter LIN at controller time 0: plan from the measured pose. */
+void lin_start(lin_state *s, const ctl_params *p, const ctl_joint_state *js,
+               const lin_cmd *cmd);
+
+/* New target at controller time t: plan from the measured pose. */
+void lin_set(lin_state *s, const ctl_params *p, const ctl_joint_state *js,
+             const lin_cmd *cmd, double t);
+
+/* One cycle. CTL_OK, CTL_E_NOT_FINITE (measured state), CTL_E_KIN (inverse
+ * refused); on error qd_cmd = 0. IDLE: qd_cmd = 0, done = 0. */
+int lin_step(lin_state *s, const ctl_params *p, const ctl_joint_state *js, double t,
+             double qd_cmd[CTL_NJ], int *done);
+
+/* The reference at plan time tau [s]: pose and twist [v; w] (base frame). */
+void lin_reference(const lin_state *s, double tau, kin_pose *ref, kin_vec6 *twist);
+
+/* Minimal duration (the rule above) for a line of length L [m] and rotation
+ * theta [rad]. */
+double lin_duration(const ctl_params *p, double L, double theta);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* MODICAS_LIN_H */

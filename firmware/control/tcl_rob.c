@@ -1,0 +1,259 @@
+/*
+ * tcl_rob.c - TCL-ROB and its state manager. See tcl_rob.h.
+ */
+#include "tcl_rob.h"
+
+#include <math.h>
+#include <string.h>
+
+const char *rob_substate_name(rob_substate s)
+{
+    static const char *const names[ROB__COUNT] = {
+        "OFF", "INIT", "HOLD", "JVEL", "CVEL", "PTP", "LIN", "GVF", "TRK", "RAMP",
+    };
+    return (s >= 0 && s < ROB__COUNT) ? names[s] : "?";
+}
+
+static rob_substate substate_of(cmd_kind k)
+{
+    switch (k) {
+    case CMD_JVEL: return ROB_JVEL;
+    case CMD_CVEL: return ROB_CVEL;
+    case CMD_PTP: return ROB_PTP;
+    case CMD_LIN: return ROB_LIN;
+    case CMD_GVF: return ROB_GVF;
+    case CMD_TRK: return ROB_TRK;
+    default: return ROB_HOLD;
+    }
+}
+
+void tcl_rob_init(tcl_rob *r, const ctl_params *p, double hold_kp, const double q[6])
+{
+    ctl_params keep = *p;
+    memset(r, 0, sizeof(*r));
+    r->p = keep;
+    r->hold_kp = hold_kp;
+    r->sub = ROB_HOLD;
+    r->next = ROB_HOLD;
+    memcpy(r->hold_q, q, sizeof(r->hold_q));
+    safety_init(&r->safety, NULL);
+    ptp_init(&r->ptp, &r->p);
+    lin_init(&r->lin);
+}
+
+void tcl_rob_off(tcl_rob *r)
+{
+    r->sub = ROB_OFF;
+    r->next = ROB_OFF;
+    r->has_pending = 0;
+    r->active_seq = 0;
+    r->active_wait = 0;
+    memset(r->qd_prev, 0, sizeof(r->qd_prev));
+    safety_init(&r->safety, NULL);
+}
+
+int tcl_rob_stopped(const tcl_rob *r)
+{
+    return r->sub != ROB_RAMP && r->sub != ROB_INIT && r->stopped;
+}
+
+uint32_t tcl_rob_ramp(tcl_rob *r)
+{
+    uint32_t seq = r->active_wait ? r->active_seq : 0;
+    r->active_seq = 0;
+    r->active_wait = 0;
+    r->has_pending = 0;
+    if (r->sub == ROB_OFF) {
+        r->stopped = 1;
+        return seq;
+    }
+    r->sub = ROB_RAMP;
+    r->next = ROB_HOLD;
+    r->stopped = 0;
+    return seq;
+}
+
+static void ptp_cmd_of(const command *c, ptp_cmd *pc)
+{
+    memset(pc, 0, sizeof(*pc));
+    memcpy(pc->q, c->u.ptp.q, sizeof(pc->q));
+    pc->has_limits = c->u.ptp.has_profile != 0;
+    if (pc->has_limits) {
+        memcpy(pc->vmax, c->u.ptp.vmax, sizeof(pc->vmax));
+        memcpy(pc->amax, c->u.ptp.amax, sizeof(pc->amax));
+    }
+}
+
+static void lin_cmd_of(const command *c, lin_cmd *lc)
+{
+    memset(lc, 0, sizeof(*lc));
+    memcpy(lc->target.p.v, c->u.lin.p, sizeof(lc->target.p.v));
+    memcpy(lc->target.R.m, c->u.lin.R, sizeof(lc->target.R.m));
+}
+
+static void cvel_cmd_of(const command *c, cvel_cmd *cc)
+{
+    memcpy(cc->twist, c->u.cvel.twist, sizeof(cc->twist));
+    cc->frame = c->u.cvel.frame == CMD_FRAME_TCP ? CVEL_FRAME_TCP : CVEL_FRAME_BASE;
+}
+
+void tcl_rob_request(tcl_rob *r, const command *c)
+{
+    rob_substate want = substate_of(c->kind);
+    r->stopped = 0;
+    if (want == r->sub && !r->has_pending) {
+        /* Same controller: update in place, no INIT pass. Handled at the next
+         * exec through `pending` with `in_place`. */
+        r->pending = *c;
+        r->has_pending = 2;
+        return;
+    }
+    r->pending = *c;
+    r->has_pending = 1;
+    r->next = want;
+    r->sub = ROB_INIT;
+}
+
+/* Starts (INIT) or updates (in place) the controller of the pending command. */
+static void start_pending(tcl_rob *r, const ctl_joint_state *js, double t, int in_place)
+{
+    const command *c = &r->pending;
+    double tc = t - r->t_start; /* controller time */
+    if (!in_place) {
+        r->t_start = t;
+        tc = 0.0;
+    }
+    switch (c->kind) {
+    case CMD_JVEL:
+        if (in_place)
+            jvel_set(&r->jvel, c->u.jvel.qd, tc);
+        else
+            jvel_start(&r->jvel, c->u.jvel.qd);
+        break;
+    case CMD_CVEL: {
+        cvel_cmd cc;
+        cvel_cmd_of(c, &cc);
+        if (in_place)
+            cvel_set(&r->cvel, &cc, tc);
+        else
+            cvel_start(&r->cvel, &cc);
+        break;
+    }
+    case CMD_PTP: {
+        ptp_cmd pc;
+        ptp_cmd_of(c, &pc);
+        if (in_place)
+            ptp_set(&r->ptp, &r->p, js, &pc, tc);
+        else
+            ptp_start(&r->ptp, &r->p, js, &pc);
+        break;
+    }
+    case CMD_LIN: {
+        lin_cmd lc;
+        lin_cmd_of(c, &lc);
+        if (in_place)
+            lin_set(&r->lin, &r->p, js, &lc, tc);
+        else
+            lin_start(&r->lin, &r->p, js, &lc);
+        break;
+    }
+    default:
+        break;
+    }
+    r->active_seq = c->seq;
+    r->active_wait = c->wait;
+    r->active_kind = (uint8_t)c->kind;
+    r->has_pending = 0;
+}
+
+uint32_t tcl_rob_exec(tcl_rob *r, const ctl_joint_state *js, const pa10_fk *fk,
+                      double t, double qd_out[6], uint32_t *done_seq, uint8_t *done_kind)
+{
+    (void)fk;
+    double qd[6] = { 0 };
+    int done = 0;
+    *done_seq = 0;
+    *done_kind = 0;
+
+    if (r->has_pending == 2) {
+        start_pending(r, js, t, 1);
+    } else if (r->sub == ROB_INIT) {
+        /* The transition sub-state: start the next controller from the
+         * measured state, hold the previous command for this one cycle. */
+        if (r->has_pending)
+            start_pending(r, js, t, 0);
+        if (r->next == ROB_HOLD)
+            memcpy(r->hold_q, js->q, sizeof(r->hold_q));
+        r->sub = r->next;
+        memcpy(qd, r->qd_prev, sizeof(qd));
+        goto filter;
+    }
+
+    switch (r->sub) {
+    case ROB_OFF:
+        memset(qd_out, 0, 6 * sizeof(double));
+        return 0;
+    case ROB_HOLD:
+        /* Position hold where the hold began: a P loop against drift. */
+        for (int i = 0; i < 6; i++)
+            qd[i] = r->hold_kp * (r->hold_q[i] - js->q[i]);
+        break;
+    case ROB_JVEL:
+        jvel_step(&r->jvel, &r->p, js, t - r->t_start, qd, &done);
+        break;
+    case ROB_CVEL:
+        cvel_step(&r->cvel, &r->p, js, t - r->t_start, qd, &done);
+        break;
+    case ROB_PTP:
+        ptp_step(&r->ptp, &r->p, js, t - r->t_start, qd, &done);
+        break;
+    case ROB_LIN:
+        lin_step(&r->lin, &r->p, js, t - r->t_start, qd, &done);
+        break;
+    case ROB_RAMP:
+        if (safety_ramp_to_zero(&r->p, r->qd_prev, qd)) {
+            r->stopped = 1;
+            r->sub = ROB_INIT;
+            r->next = ROB_HOLD;
+        }
+        break;
+    default:
+        break;
+    }
+    if (done && r->active_seq) {
+        if (r->active_wait) {
+            *done_seq = r->active_seq;
+            *done_kind = r->active_kind;
+        }
+        r->active_seq = 0;
+        r->active_wait = 0;
+        if (r->sub == ROB_PTP || r->sub == ROB_LIN) {
+            /* Task done: keep the controller (it holds the target) until the
+             * next command; the target is where a hold would start. */
+        }
+    }
+
+filter:;
+    uint32_t flags = 0;
+    safety_filter(&r->safety, &r->p, js, qd, qd_out, &flags);
+    memcpy(r->qd_prev, qd_out, sizeof(r->qd_prev));
+    r->safety_flags = flags;
+    return flags;
+}
+
+void tcl_rob_reference(const tcl_rob *r, double t, const double q[6], const double tcp[3],
+                       double q_ref[6], double tcp_ref[3])
+{
+    memcpy(q_ref, q, 6 * sizeof(double));
+    memcpy(tcp_ref, tcp, 3 * sizeof(double));
+    double tc = t - r->t_start;
+    if (r->sub == ROB_PTP && r->ptp.active) {
+        double qd_ref[6];
+        ptp_reference(&r->ptp, tc - r->ptp.t_plan, q_ref, qd_ref);
+    } else if (r->sub == ROB_LIN && r->lin.active) {
+        kin_pose ref;
+        kin_vec6 tw;
+        lin_reference(&r->lin, tc - r->lin.t_plan, &ref, &tw);
+        memcpy(tcp_ref, ref.p.v, 3 * sizeof(double));
+    }
+}

@@ -1,0 +1,114 @@
+/*
+ * tcl_rob.h - TCL-ROB, the time-critical robot task loop (thesis 4.3.3,
+ * 4.5), with its sub-states and its state manager (4.3.4).
+ *
+ * Sub-states and how they switch:
+ *
+ *            request(cmd) / ramp()
+ *   any ----------------------------> INIT ---> HOLD | JVEL | CVEL | PTP | LIN | RAMP
+ *
+ *   - Every switch between different sub-states passes through INIT for one
+ *     cycle: INIT starts the new controller from the measured state and
+ *     holds the previous command for that cycle (the safety layer's
+ *     acceleration limit makes the hand-over smooth).
+ *   - A new command for the sub-state that is already active (a new PTP
+ *     target while moving, a new JVEL set point) is taken in place: the
+ *     controller re-plans, no INIT cycle (PTP "re-planned on a new target").
+ *   - RAMP decelerates to zero (ABORT, STOP, EXIT, faults) and then goes to
+ *     HOLD; `tcl_rob_stopped()` tells the runtime when the arm stands.
+ *   - HOLD keeps the position where it began (P control on the joints).
+ *   - OFF: the servos are off (outside RUNNING): output zero.
+ *
+ * The state manager's hand-over is lock-free by construction: requests are
+ * made from inside the real-time cycle (the runtime pops them from the
+ * command queue), so nothing else ever touches this struct.
+ *
+ * Every output goes through the safety layer (firmware/control/safety.h)
+ * inside tcl_rob_exec().
+ */
+#ifndef MODICAS_TCL_ROB_H
+#define MODICAS_TCL_ROB_H
+
+#include <stdint.h>
+
+#include "control/ctl_params.h"
+#include "control/cvel.h"
+#include "control/jvel.h"
+#include "control/lin.h"
+#include "control/ptp.h"
+#include "control/safety.h"
+#include "core/command.h"
+#include "kin/pa10_kin.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum {
+    ROB_OFF = 0,
+    ROB_INIT = 1,
+    ROB_HOLD = 2,
+    ROB_JVEL = 3,
+    ROB_CVEL = 4,
+    ROB_PTP = 5,
+    ROB_LIN = 6,
+    ROB_GVF = 7,
+    ROB_TRK = 8,
+    ROB_RAMP = 9,
+    ROB__COUNT
+} rob_substate;
+
+typedef struct {
+    ctl_params p;
+    double hold_kp;                 /* position hold gain [1/s] */
+    rob_substate sub;
+    rob_substate next;              /* where INIT leads */
+    command pending;                /* the command INIT starts */
+    uint8_t has_pending;
+    uint32_t active_seq;            /* command the running controller serves */
+    uint8_t active_wait;            /* its host waits for TSK-DONE */
+    uint8_t active_kind;            /* its cmd_kind */
+    double t_start;                 /* when the controller started [s] */
+    double hold_q[6];
+    double qd_prev[6];              /* last output (after safety) */
+    jvel_state jvel;
+    cvel_state cvel;
+    ptp_state ptp;
+    lin_state lin;
+    safety_state safety;
+    uint32_t safety_flags;          /* of the last cycle */
+    uint8_t stopped;                /* RAMP finished */
+} tcl_rob;
+
+/* Initialization stage. */
+void tcl_rob_init(tcl_rob *r, const ctl_params *p, double hold_kp, const double q[6]);
+/* The state manager: switch to the command's controller (through INIT), or
+ * update the active one in place. The command was checked by the parser. */
+void tcl_rob_request(tcl_rob *r, const command *c);
+/* Ramp to zero, then hold (ABORT, STOP, EXIT, faults). The active task, if
+ * any, ends without TSK-DONE (its seq is returned, 0 if none). */
+uint32_t tcl_rob_ramp(tcl_rob *r);
+/* Servos off: output zero, forget the controllers. */
+void tcl_rob_off(tcl_rob *r);
+int tcl_rob_stopped(const tcl_rob *r);
+
+/* Execution stage: one cycle. js: measured joints; t: executive time [s].
+ * qd_out: the command after the safety layer. *done_seq: set to the seq of
+ * a task that finished this cycle (TSK-DONE), else 0; *done_kind its
+ * command. Returns the safety
+ * flags of this cycle (safety.h). */
+uint32_t tcl_rob_exec(tcl_rob *r, const ctl_joint_state *js, const pa10_fk *fk,
+                      double t, double qd_out[6], uint32_t *done_seq, uint8_t *done_kind);
+
+/* The active controller's reference for telemetry: joint reference (PTP;
+ * else the measured q) and TCP reference position (LIN; else measured). */
+void tcl_rob_reference(const tcl_rob *r, double t, const double q[6], const double tcp[3],
+                       double q_ref[6], double tcp_ref[3]);
+
+const char *rob_substate_name(rob_substate s);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

@@ -1,0 +1,108 @@
+/*
+ * config.h - the configuration of modicasd: built-in defaults, an INI file
+ * (parsed by libinih), every value validated.
+ *
+ * Units: the file speaks the units a person writes, and each key says which
+ * (`_deg`, `_mm`, `_hz`, `_s`, `_mm_s`, ...). This struct holds SI values
+ * only; the conversion happens once, in config.c.
+ *
+ * A bad value is reported as "FILE:LINE: [section] key: what is wrong", and
+ * loading stops at the first error; the struct is then left as it was
+ * before the call (the load works on a copy).
+ *
+ * config/modicasd.ini documents every key with its default.
+ */
+#ifndef MODICAS_CONFIG_H
+#define MODICAS_CONFIG_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum { CLOCK_MODE_SIM = 0, CLOCK_MODE_REALTIME = 1 } clock_mode;
+typedef enum { IK_DLS = 0, IK_ADJOINT = 1 } ik_method;
+
+#define CFG_HAL_NAME_LEN 32
+#define CFG_PATH_LEN 256
+
+typedef struct {
+    /* [executive] */
+    double rate_hz;              /* control rate of TCL-ROB [Hz] */
+    clock_mode clock;
+    double pace;                 /* sim clock: 0 = as fast as possible, 1 = real time */
+    int rt_priority;             /* SCHED_FIFO priority in realtime mode */
+    int rt_cpu;                  /* CPU to pin the cycle to (-1: none) */
+    double max_time;             /* stop after this much (sim) time [s] (0: no limit) */
+
+    /* [loops] which task loops run and their rates */
+    int loop_fts, loop_nav;      /* 0/1 (TCL-ROB always runs) */
+    int fts_divider;             /* HPL-FTS runs every N-th tick */
+    int nav_divider;             /* HPL-NAV runs every N-th tick */
+
+    /* [hal] */
+    char hal[CFG_HAL_NAME_LEN];
+    char model[CFG_PATH_LEN];    /* MJCF for the mujoco plant ("" = built-in path) */
+    char can_iface[CFG_HAL_NAME_LEN];
+    double q0[6];                /* initial joints of a simulated arm [rad] */
+    uint64_t seed;
+
+    /* [sim] sensor imperfections of simulated instances */
+    double fts_noise_sigma;      /* [N] */
+    double fts_bias_drift;       /* [N/sqrt(s)] */
+    double nav_rate_hz;
+    double nav_noise_sigma;      /* [m] */
+    double nav_latency;          /* [s] */
+
+    /* [limits] */
+    double q_min[6], q_max[6];   /* [rad] */
+    double joint_margin;         /* [rad] kept from the limits */
+    double qd_max[6];            /* [rad/s] */
+    double qdd_max[6];           /* [rad/s^2] */
+    double tcp_v_max;            /* [m/s] */
+    double tcp_w_max;            /* [rad/s] */
+    double tcp_a_max;            /* [m/s^2] */
+    double tcp_alpha_max;        /* [rad/s^2] */
+    double coop_v_max;           /* TCP speed limit in cooperative mode [m/s] */
+
+    /* [tool] */
+    double tcp[6];               /* x y z [m], roll pitch yaw [rad] */
+    double tool_mass;            /* [kg] */
+    double tool_com[3];          /* [m] flange frame */
+
+    /* [control] */
+    ik_method ik;
+    double cmd_timeout;          /* JVEL/CVEL set point age that ramps to zero [s] */
+    double ptp_kp;               /* [1/s] */
+    double lin_kp_pos, lin_kp_ori; /* [1/s] */
+    double ptp_tol;              /* [rad] */
+    double lin_tol_pos;          /* [m] */
+    double lin_tol_ori;          /* [rad] */
+    double hold_kp;              /* position hold gain [1/s] */
+
+    /* [safety] */
+    double tracking_tol;         /* |qd_meas - qd_cmd| that counts as not following [rad/s] */
+    double tracking_time;        /* ... for this long is a fault [s] */
+    double overrun_limit;        /* this many consecutive overruns is a fault (realtime) */
+} modicas_config;
+
+void config_defaults(modicas_config *c);
+
+/* Loads path over the current values. Returns 0, or -1 with a message
+ * "path:line: [section] key: reason" in err. c is unchanged on error. */
+int config_load(modicas_config *c, const char *path, char *err, size_t errlen);
+
+/* Same for a string (tests); name is used in messages. */
+int config_load_string(modicas_config *c, const char *text, const char *name,
+                       char *err, size_t errlen);
+
+/* Cross-field validation (rates divide, limits ordered, ...). 0 or -1 + err. */
+int config_validate(const modicas_config *c, char *err, size_t errlen);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

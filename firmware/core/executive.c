@@ -1,0 +1,378 @@
+/*
+ * executive.c - see executive.h.
+ */
+#include "executive.h"
+
+#include <errno.h>
+#include <inttypes.h>
+#include <math.h>
+#include <pthread.h>
+#include <sched.h>
+#include <signal.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <time.h>
+
+#include "kin/kin_quat.h"
+
+static volatile sig_atomic_t exec_stop_flag;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    exec_stop_flag = 1;
+}
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+static void hist_add(uint64_t *hist, double seconds)
+{
+    double us = seconds * 1e6;
+    long bin = us < 0 ? 0 : (long)us;
+    if (bin >= EXEC_HIST_BINS)
+        bin = EXEC_HIST_BINS - 1;
+    hist[bin]++;
+}
+
+double exec_hist_percentile(const uint64_t *hist, double p)
+{
+    uint64_t total = 0;
+    for (int i = 0; i < EXEC_HIST_BINS; i++)
+        total += hist[i];
+    if (total == 0)
+        return 0.0;
+    uint64_t want = (uint64_t)ceil(p * (double)total);
+    if (want == 0)
+        want = 1;
+    uint64_t acc = 0;
+    for (int i = 0; i < EXEC_HIST_BINS; i++) {
+        acc += hist[i];
+        if (acc >= want)
+            return (i + 0.5) * 1e-6;
+    }
+    return EXEC_HIST_BINS * 1e-6;
+}
+
+/* ---- the scenario feeder (shared by both clocks) ------------------------------ */
+
+typedef struct {
+    const scenario *sc;
+    int next;                 /* next event */
+    double prev_issue_t;      /* when the previous event was issued [s] */
+    uint32_t waiting_seq;     /* seq whose TSK-DONE a "done" event waits for */
+    int done_seen;
+    double done_t;
+    int failed_cmds;
+} feeder;
+
+static double event_time(const feeder *f, const scenario_event *ev, double dt)
+{
+    switch (ev->when) {
+    case WHEN_TICK: return (double)ev->tick * dt;
+    case WHEN_TIME: return ev->t;
+    case WHEN_AFTER_PREV: return f->prev_issue_t + ev->t;
+    case WHEN_AFTER_DONE: return f->done_seen ? f->done_t + ev->t : INFINITY;
+    }
+    return INFINITY;
+}
+
+static void log_ack(const exec_options *opt, const ack *a, double t)
+{
+    FILE *out = opt->ack_log ? opt->ack_log : (opt->verbose ? stderr : NULL);
+    if (!out)
+        return;
+    static const char *const kinds[] = { "?", "CMD-DONE", "CMD-FAIL", "TSK-DONE", "INIT-DONE" };
+    fprintf(out, "t=%.3f seq=%u %s %s", t, a->seq, kinds[a->kind <= 4 ? a->kind : 0],
+            cmd_name(a->cmd));
+    if (a->code != ERR_NONE)
+        fprintf(out, " code=%s", cmd_error_name(a->code));
+    if (a->reason[0])
+        fprintf(out, " \"%s\"", a->reason);
+    for (int i = 0; i < a->ndata; i++)
+        fprintf(out, "%s%.9g", i ? " " : " data=", a->data[i]);
+    fputc('\n', out);
+}
+
+static void feeder_on_ack(feeder *f, const ack *a, double t)
+{
+    if (a->kind == ACK_CMD_FAIL && a->seq != 0)
+        f->failed_cmds++;
+    if (f->waiting_seq && a->seq == f->waiting_seq &&
+        (a->kind == ACK_TSK_DONE || a->kind == ACK_CMD_FAIL)) {
+        f->done_seen = 1;
+        f->done_t = t;
+        f->waiting_seq = 0;
+    }
+}
+
+/* Issues every event due at time t. */
+static void feeder_run(feeder *f, modicas_runtime *rt, cpm *parser, double t, double dt,
+                       const exec_options *opt)
+{
+    while (f->next < f->sc->n) {
+        const scenario_event *ev = &f->sc->ev[f->next];
+        double te = event_time(f, ev, dt);
+        if (!(te <= t + 1e-12))
+            return;
+        f->next++;
+        f->prev_issue_t = t;
+        if (ev->kind == EV_HAND) {
+            int rc = hal_sim_set_hand(rt->hal, &ev->hand);
+            if (rc != HAL_OK && opt->verbose)
+                fprintf(stderr, "scenario line %d: HAND: %s\n", ev->line, hal_strerror(rc));
+        } else if (ev->kind == EV_FAULT) {
+            int rc = hal_sim_inject(rt->hal, ev->fault, ev->fault_arg);
+            if (rc != HAL_OK)
+                fprintf(stderr, "scenario line %d: FAULT: %s\n", ev->line, hal_strerror(rc));
+        } else if (ev->kind == EV_COMMAND) {
+            if (ev->cmd.wait) {
+                f->waiting_seq = ev->cmd.seq;
+                f->done_seen = 0;
+            }
+            ack fail;
+            if (cpm_handle(parser, &ev->cmd, &fail) != ERR_NONE) {
+                fail.tick = rt->tick;
+                log_ack(opt, &fail, t);
+                feeder_on_ack(f, &fail, t);
+                if (opt->on_ack)
+                    opt->on_ack(opt->user, &fail);
+            }
+        }
+    }
+}
+
+static void drain(modicas_runtime *rt, feeder *f, const exec_options *opt)
+{
+    ack a;
+    while (runtime_pop_ack(rt, &a)) {
+        double t = (double)a.tick / rt->cfg.rate_hz;
+        log_ack(opt, &a, t);
+        feeder_on_ack(f, &a, t);
+        if (opt->on_ack)
+            opt->on_ack(opt->user, &a);
+    }
+    telemetry_sample s;
+    while (runtime_pop_telemetry(rt, &s)) {
+        if (opt->telemetry_csv)
+            telemetry_csv_row(opt->telemetry_csv, &s);
+        if (opt->on_sample)
+            opt->on_sample(opt->user, &s);
+    }
+}
+
+/* ---- --clock sim ----------------------------------------------------------------- */
+
+static int run_sim(modicas_runtime *rt, cpm *parser, const scenario *sc,
+                   const exec_options *opt, exec_stats *st)
+{
+    const double dt = rt->dt;
+    double max_time = opt->max_time > 0 ? opt->max_time : 600.0;
+    feeder f = { sc, 0, 0.0, 0, 0, 0.0, 0 };
+    double wall0 = now_s();
+    int alive = 1;
+    while (alive && !exec_stop_flag) {
+        double t = rt->t;
+        if (t > max_time + 1e-9)
+            break;
+        feeder_run(&f, rt, parser, t, dt, opt);
+        double c0 = opt->record_compute ? now_s() : 0.0;
+        alive = runtime_cycle(rt);
+        if (opt->record_compute) {
+            double c = now_s() - c0;
+            hist_add(st->compute_hist, c);
+            if (c > st->compute_max)
+                st->compute_max = c;
+        }
+        st->cycles++;
+        drain(rt, &f, opt);
+        if (!alive)
+            break;
+        if (rt->hal->caps & HAL_CAP_SIM) {
+            int rc = hal_sim_step(rt->hal, dt);
+            if (rc != HAL_OK) {
+                fprintf(stderr, "modicasd: plant step failed: %s\n", hal_strerror(rc));
+                return -1;
+            }
+        }
+        if (opt->pace > 0) {
+            double target = wall0 + (double)st->cycles * dt / opt->pace;
+            double wait = target - now_s();
+            if (wait > 0) {
+                struct timespec ts = { (time_t)wait, (long)((wait - floor(wait)) * 1e9) };
+                nanosleep(&ts, NULL);
+            }
+        }
+    }
+    st->wall_time = now_s() - wall0;
+    st->sim_time = rt->t;
+    if (opt->snapshot_png && rt->hal->opened)
+        hal_render_png(rt->hal, opt->snapshot_png, 640, 480);
+    int ended_in_exit = rt->state == SYS_EXIT;
+    runtime_close(rt);
+    drain(rt, &f, opt);
+    if (!ended_in_exit && opt->max_time <= 0)
+        fprintf(stderr, "modicasd: no EXIT within %.0f s of simulated time; stopped\n", max_time);
+    return (ended_in_exit && rt->faults == 0) ? 0 : 1;
+}
+
+/* ---- --clock realtime --------------------------------------------------------------- */
+
+typedef struct {
+    modicas_runtime *rt;
+    const exec_options *opt;
+    exec_stats *st;
+    double max_time;
+    _Atomic int done;
+    int result;
+} rt_thread_ctx;
+
+static void prefault_stack(void)
+{
+    volatile unsigned char buf[256 * 1024];
+    for (size_t i = 0; i < sizeof(buf); i += 4096)
+        buf[i] = 0;
+}
+
+static void ts_add_ns(struct timespec *t, long ns)
+{
+    t->tv_nsec += ns;
+    while (t->tv_nsec >= 1000000000L) {
+        t->tv_nsec -= 1000000000L;
+        t->tv_sec++;
+    }
+}
+
+static double ts_diff(const struct timespec *a, const struct timespec *b)
+{
+    return (double)(a->tv_sec - b->tv_sec) + (double)(a->tv_nsec - b->tv_nsec) * 1e-9;
+}
+
+static void *rt_thread(void *arg)
+{
+    rt_thread_ctx *c = arg;
+    modicas_runtime *rt = c->rt;
+    prefault_stack();
+    const long period_ns = (long)llround(rt->dt * 1e9);
+    struct timespec next, woke, end;
+    clock_gettime(CLOCK_MONOTONIC, &next);
+    ts_add_ns(&next, period_ns);
+    int alive = 1;
+    while (alive && !exec_stop_flag && rt->t <= c->max_time + 1e-9) {
+        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL) == EINTR) {
+        }
+        clock_gettime(CLOCK_MONOTONIC, &woke);
+        double late = ts_diff(&woke, &next);
+        alive = runtime_cycle(rt);
+        if (alive && (rt->hal->caps & HAL_CAP_SIM))
+            hal_sim_step(rt->hal, rt->dt);
+        clock_gettime(CLOCK_MONOTONIC, &end);
+        double compute = ts_diff(&end, &woke);
+        hist_add(c->st->late_hist, late);
+        hist_add(c->st->compute_hist, compute);
+        if (late > c->st->late_max)
+            c->st->late_max = late;
+        if (compute > c->st->compute_max)
+            c->st->compute_max = compute;
+        int overran = late + compute > rt->dt;
+        if (overran)
+            c->st->overruns++;
+        runtime_note_overrun(rt, overran);
+        c->st->cycles++;
+        ts_add_ns(&next, period_ns);
+        /* After a long stall, do not try to catch up with a burst of
+         * cycles: skip to the next deadline in the future (counted). */
+        struct timespec now;
+        clock_gettime(CLOCK_MONOTONIC, &now);
+        while (ts_diff(&now, &next) > 0)
+            ts_add_ns(&next, period_ns);
+    }
+    atomic_store(&c->done, 1);
+    return NULL;
+}
+
+static int run_realtime(modicas_runtime *rt, cpm *parser, const scenario *sc,
+                        const exec_options *opt, exec_stats *st)
+{
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
+        fprintf(stderr, "modicasd: mlockall: %s (continuing without)\n", strerror(errno));
+    rt_thread_ctx c;
+    memset(&c, 0, sizeof(c));
+    c.rt = rt;
+    c.opt = opt;
+    c.st = st;
+    c.max_time = opt->max_time > 0 ? opt->max_time : 1e9;
+    atomic_init(&c.done, 0);
+
+    pthread_attr_t attr;
+    pthread_attr_init(&attr);
+    struct sched_param sp = { .sched_priority = rt->cfg.rt_priority };
+    int have_fifo = 1;
+    if (pthread_attr_setinheritsched(&attr, PTHREAD_EXPLICIT_SCHED) != 0 ||
+        pthread_attr_setschedpolicy(&attr, SCHED_FIFO) != 0 ||
+        pthread_attr_setschedparam(&attr, &sp) != 0)
+        have_fifo = 0;
+    if (rt->cfg.rt_cpu >= 0) {
+        cpu_set_t set;
+        CPU_ZERO(&set);
+        CPU_SET(rt->cfg.rt_cpu, &set);
+        pthread_attr_setaffinity_np(&attr, sizeof(set), &set);
+    }
+    pthread_t th;
+    double wall0 = now_s();
+    int rc = have_fifo ? pthread_create(&th, &attr, rt_thread, &c) : -1;
+    if (rc != 0) {
+        fprintf(stderr, "modicasd: SCHED_FIFO thread: %s (running at normal priority)\n",
+                strerror(rc > 0 ? rc : EPERM));
+        pthread_attr_destroy(&attr);
+        pthread_attr_init(&attr);
+        rc = pthread_create(&th, &attr, rt_thread, &c);
+        if (rc != 0) {
+            fprintf(stderr, "modicasd: pthread_create: %s\n", strerror(rc));
+            return -1;
+        }
+    }
+    pthread_attr_destroy(&attr);
+
+    /* This thread is the normal-priority side: the scenario feeder (the
+     * command parser's caller) and the recorder. */
+    feeder f = { sc, 0, 0.0, 0, 0, 0.0, 0 };
+    while (!atomic_load(&c.done)) {
+        double t = now_s() - wall0;
+        feeder_run(&f, rt, parser, t, rt->dt, opt);
+        drain(rt, &f, opt);
+        struct timespec ts = { 0, 2 * 1000 * 1000 };
+        nanosleep(&ts, NULL);
+    }
+    pthread_join(th, NULL);
+    st->wall_time = now_s() - wall0;
+    st->sim_time = rt->t;
+    int ended_in_exit = rt->state == SYS_EXIT;
+    runtime_close(rt);
+    drain(rt, &f, opt);
+    return (ended_in_exit && rt->faults == 0) ? 0 : 1;
+}
+
+int executive_run(modicas_runtime *rt, cpm *parser, const scenario *sc,
+                  const exec_options *opt, exec_stats *st)
+{
+    memset(st, 0, sizeof(*st));
+    exec_stop_flag = 0;
+    struct sigaction sa;
+    memset(&sa, 0, sizeof(sa));
+    sa.sa_handler = on_signal;
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    if (opt->telemetry_csv)
+        telemetry_csv_header(opt->telemetry_csv);
+    if (rt->cfg.clock == CLOCK_MODE_REALTIME)
+        return run_realtime(rt, parser, sc, opt, st);
+    return run_sim(rt, parser, sc, opt, st);
+}

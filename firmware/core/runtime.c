@@ -1,0 +1,764 @@
+/*
+ * runtime.c - state machine, task manager and one cycle of the executive.
+ * See runtime.h for the state diagram and the guarantees.
+ */
+#include "runtime.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "core/runtime_params.h"
+
+/* Consecutive failed robot reads that make a fault fatal: one lost frame
+ * is a recoverable fault (the drives hold by their watchdog), a dead
+ * interface is not. */
+#define RT_READ_FAIL_FATAL 10
+
+/* ---- small helpers ------------------------------------------------------------ */
+
+static void post_ack(modicas_runtime *rt, ack_kind kind, const command *c, cmd_error code,
+                     const char *reason)
+{
+    ack a;
+    memset(&a, 0, sizeof(a));
+    a.kind = kind;
+    a.cmd = c ? c->kind : CMD_NONE;
+    a.seq = c ? c->seq : 0;
+    a.host = c ? c->host : 0;
+    a.code = code;
+    a.tick = rt->tick;
+    if (reason) {
+        size_t n = strlen(reason);
+        if (n >= sizeof(a.reason))
+            n = sizeof(a.reason) - 1;
+        memcpy(a.reason, reason, n);
+        a.reason[n] = '\0';
+    }
+    /* The ack ring is large; if a host stopped reading it, the oldest acks
+     * go first rather than the cycle waiting. */
+    spsc_push_overwrite(&rt->ack_q, &a);
+}
+
+static void post_ack_data(modicas_runtime *rt, const command *c, const double *d, int n)
+{
+    ack a;
+    memset(&a, 0, sizeof(a));
+    a.kind = ACK_CMD_DONE;
+    a.cmd = c->kind;
+    a.seq = c->seq;
+    a.host = c->host;
+    a.tick = rt->tick;
+    a.ndata = (uint8_t)n;
+    for (int i = 0; i < n && i < ACK_MAX_DATA; i++)
+        a.data[i] = d[i];
+    spsc_push_overwrite(&rt->ack_q, &a);
+}
+
+static void set_reason(modicas_runtime *rt, const char *s)
+{
+    size_t n = strlen(s);
+    if (n >= sizeof(rt->fault_reason))
+        n = sizeof(rt->fault_reason) - 1;
+    memcpy(rt->fault_reason, s, n);
+    rt->fault_reason[n] = '\0';
+}
+
+static int brakes_all_released(const modicas_runtime *rt)
+{
+    for (int i = 0; i < 6; i++)
+        if (!rt->brake_release[i])
+            return 0;
+    return 1;
+}
+
+static uint8_t brake_mask(const modicas_runtime *rt)
+{
+    uint8_t m = 0;
+    for (int i = 0; i < 6; i++)
+        if (rt->brake_release[i])
+            m |= (uint8_t)(1u << i);
+    return m;
+}
+
+const char *runtime_fault_string(uint32_t faults, char *buf, size_t len)
+{
+    static const struct { uint32_t bit; const char *name; } names[] = {
+        { FAULT_DRIVE, "DRIVE" }, { FAULT_DRIVE_WATCHDOG, "DRIVE_WATCHDOG" },
+        { FAULT_HAL_READ, "HAL_READ" }, { FAULT_HAL_WRITE, "HAL_WRITE" },
+        { FAULT_SAFETY, "SAFETY" }, { FAULT_FTS, "FTS" }, { FAULT_NAV, "NAV" },
+        { FAULT_OVERRUN, "OVERRUN" }, { FAULT_HOST_LOST, "HOST_LOST" },
+        { FAULT_TASK, "TASK" }, { FAULT_FATAL, "FATAL" },
+    };
+    size_t used = 0;
+    if (len == 0)
+        return buf;
+    buf[0] = '\0';
+    for (size_t i = 0; i < sizeof(names) / sizeof(names[0]); i++) {
+        if (!(faults & names[i].bit))
+            continue;
+        int w = snprintf(buf + used, len - used, "%s%s", used ? "|" : "", names[i].name);
+        if (w < 0 || (size_t)w >= len - used)
+            break;
+        used += (size_t)w;
+    }
+    if (used == 0)
+        snprintf(buf, len, "none");
+    return buf;
+}
+
+/* ---- snapshot (seqlock) ---------------------------------------------------------- */
+
+static void snapshot_publish(modicas_runtime *rt)
+{
+    snapshot_lock *l = &rt->snap;
+    uint32_t s = atomic_load_explicit(&l->seq, memory_order_relaxed);
+    atomic_store_explicit(&l->seq, s + 1, memory_order_relaxed);
+    atomic_thread_fence(memory_order_release);
+    runtime_snapshot *d = &l->data;
+    d->state = rt->state;
+    d->substate = rt->rob.sub;
+    d->faults = rt->faults;
+    d->owner = rt->owner;
+    d->brakes_released = brake_mask(rt);
+    d->servo_on = rt->out.servo_on;
+    memcpy(d->q, rt->robot.q, sizeof(d->q));
+    memcpy(d->qd, rt->robot.qd, sizeof(d->qd));
+    memcpy(d->tcp_p, rt->fk.base_T_tcp.p.v, sizeof(d->tcp_p));
+    memcpy(d->tcp_R, rt->fk.base_T_tcp.R.m, sizeof(d->tcp_R));
+    memcpy(d->wrench, rt->fts.wrench_tcp, sizeof(d->wrench));
+    d->tick = rt->tick;
+    d->t = rt->t;
+    atomic_store_explicit(&l->seq, s + 2, memory_order_release);
+}
+
+void runtime_snapshot_read(modicas_runtime *rt, runtime_snapshot *out)
+{
+    snapshot_lock *l = &rt->snap;
+    for (;;) {
+        uint32_t s1 = atomic_load_explicit(&l->seq, memory_order_acquire);
+        if (s1 & 1u)
+            continue;
+        memcpy(out, &l->data, sizeof(*out));
+        atomic_thread_fence(memory_order_acquire);
+        uint32_t s2 = atomic_load_explicit(&l->seq, memory_order_relaxed);
+        if (s1 == s2)
+            return;
+    }
+}
+
+/* ---- queues ------------------------------------------------------------------------ */
+
+int runtime_submit(modicas_runtime *rt, const command *c)
+{
+    return spsc_push(&rt->cmd_q, c);
+}
+
+int runtime_pop_ack(modicas_runtime *rt, ack *a)
+{
+    return spsc_pop(&rt->ack_q, a);
+}
+
+int runtime_post_ack(modicas_runtime *rt, const ack *a)
+{
+    /* The parser's CMD-FAIL shares the ring with the cycle's acks only in
+     * --clock sim, where both run in one thread; with threads, the comm
+     * side reports its own refusals directly (firmware/comm). */
+    spsc_push_overwrite(&rt->ack_q, a);
+    return 1;
+}
+
+int runtime_pop_telemetry(modicas_runtime *rt, telemetry_sample *s)
+{
+    return spsc_pop(&rt->tel_q, s);
+}
+
+/* ---- start-up ----------------------------------------------------------------------- */
+
+int runtime_open(modicas_runtime *rt, const modicas_config *cfg, char *err, size_t errlen)
+{
+    memset(rt, 0, sizeof(*rt));
+    rt->cfg = *cfg;
+    rt->state = SYS_INIT;
+    rt->dt = 1.0 / cfg->rate_hz;
+    runtime_kin_from_config(cfg, &rt->kin);
+
+    spsc_init(&rt->cmd_q, rt->cmd_store, sizeof(command), RT_CMD_QUEUE);
+    spsc_init(&rt->ack_q, rt->ack_store, sizeof(ack), RT_ACK_QUEUE);
+    spsc_init(&rt->tel_q, rt->tel_store, sizeof(telemetry_sample), RT_TEL_QUEUE);
+    atomic_init(&rt->snap.seq, 0);
+
+    rt->task[TASK_TCL_ROB] = (task_loop){ "TCL-ROB", 1, 0, 1, 0 };
+    rt->task[TASK_HPL_FTS] = (task_loop){ "HPL-FTS", (uint8_t)cfg->loop_fts, 0,
+                                          (uint32_t)cfg->fts_divider, 0 };
+    rt->task[TASK_HPL_NAV] = (task_loop){ "HPL-NAV", (uint8_t)cfg->loop_nav, 0,
+                                          (uint32_t)cfg->nav_divider, 0 };
+
+    rt->hal = hal_find(cfg->hal);
+    if (!rt->hal) {
+        char names[160] = "";
+        for (const char *const *n = hal_names(); *n; n++) {
+            strncat(names, *n, sizeof(names) - strlen(names) - 2);
+            strncat(names, " ", sizeof(names) - strlen(names) - 1);
+        }
+        snprintf(err, errlen, "no HAL instance named '%s' (known: %s)", cfg->hal, names);
+        rt->state = SYS_EXIT;
+        return -1;
+    }
+    hal_options o;
+    hal_options_default(&o);
+    o.control_period = rt->dt;
+    memcpy(o.q0, cfg->q0, sizeof(o.q0));
+    o.seed = cfg->seed;
+    o.model_path = cfg->model[0] ? rt->cfg.model : NULL;
+    o.can_iface = rt->cfg.can_iface;
+    o.fts_noise_sigma = cfg->fts_noise_sigma;
+    o.fts_bias_drift = cfg->fts_bias_drift;
+    o.nav_rate_hz = cfg->nav_rate_hz;
+    o.nav_noise_sigma = cfg->nav_noise_sigma;
+    o.nav_latency = cfg->nav_latency;
+    o.tool_mass = cfg->tool_mass;
+    memcpy(o.tool_com, cfg->tool_com, sizeof(o.tool_com));
+    int rc = hal_open(rt->hal, &o);
+    if (rc != HAL_OK) {
+        snprintf(err, errlen, "hal '%s': open failed: %s", rt->hal->name, hal_strerror(rc));
+        rt->state = SYS_EXIT;
+        return -1;
+    }
+    rc = hal_robot_read(rt->hal, &rt->robot);
+    if (rc != HAL_OK || pa10_fk_compute(&rt->kin, rt->robot.q, &rt->fk) != KIN_OK) {
+        snprintf(err, errlen, "hal '%s': first read of the arm failed: %s", rt->hal->name,
+                 hal_strerror(rc));
+        hal_close(rt->hal);
+        rt->state = SYS_EXIT;
+        return -1;
+    }
+    ctl_params cp;
+    runtime_ctl_from_config(cfg, &rt->kin, rt->dt, &cp);
+    char why[160];
+    if (ctl_params_check(&cp, why, sizeof(why)) != CTL_OK) {
+        snprintf(err, errlen, "configuration: %s", why);
+        hal_close(rt->hal);
+        rt->state = SYS_EXIT;
+        return -1;
+    }
+    tcl_rob_init(&rt->rob, &cp, rt->cfg.hold_kp, rt->robot.q);
+    tcl_rob_off(&rt->rob);
+    hpl_fts_init(&rt->fts);
+    hpl_nav_init(&rt->nav);
+    /* Hardware is up and the defaults are set: the initialization state is
+     * done; wait for a host in the configuration state. */
+    rt->state = SYS_CONFIG;
+    snapshot_publish(rt);
+    return 0;
+}
+
+void runtime_close(modicas_runtime *rt)
+{
+    if (rt->closed)
+        return;
+    if (rt->hal && rt->hal->opened) {
+        hal_robot_command off;
+        memset(&off, 0, sizeof(off));
+        hal_robot_write(rt->hal, &off);
+        hal_close(rt->hal);
+    }
+    rt->closed = 1;
+    rt->state = SYS_EXIT;
+}
+
+/* ---- the task manager ------------------------------------------------------------------ */
+
+static int tasks_start(modicas_runtime *rt, char *why, size_t why_len)
+{
+    /* Initialization stages, in priority order; TCL-ROB last so that it
+     * starts from the freshest state. */
+    if (rt->task[TASK_HPL_FTS].enabled) {
+        hpl_fts_init(&rt->fts);
+        rt->task[TASK_HPL_FTS].running = 1;
+    }
+    if (rt->task[TASK_HPL_NAV].enabled) {
+        hpl_nav_init(&rt->nav);
+        rt->task[TASK_HPL_NAV].running = 1;
+    }
+    ctl_params cp = rt->rob.p;
+    cp.kin = rt->kin;
+    tcl_rob_init(&rt->rob, &cp, rt->cfg.hold_kp, rt->robot.q);
+    rt->task[TASK_TCL_ROB].running = 1;
+    (void)why;
+    (void)why_len;
+    return 0;
+}
+
+static void tasks_stop(modicas_runtime *rt)
+{
+    /* Termination stages: every loop ends when one ends (4.3.2). */
+    for (int i = 0; i < TASK__COUNT; i++)
+        rt->task[i].running = 0;
+    tcl_rob_off(&rt->rob);
+}
+
+/* ---- faults ------------------------------------------------------------------------------- */
+
+/* Latches a fault. Recoverable: ramp to zero, then wait. Fatal: exit now. */
+static void raise_fault(modicas_runtime *rt, uint32_t bits, const char *reason)
+{
+    int first = (rt->faults == 0);
+    rt->faults |= bits;
+    if (first)
+        set_reason(rt, reason);
+    /* Tell the host at once (an unsolicited CMD-FAIL, seq 0). */
+    post_ack(rt, ACK_CMD_FAIL, NULL, ERR_FAULT_ACTIVE, reason);
+    if (rt->state == SYS_RUNNING) {
+        uint32_t seq = rt->rob.active_wait ? rt->rob.active_seq : 0;
+        cmd_kind kind = (cmd_kind)rt->rob.active_kind;
+        tcl_rob_ramp(&rt->rob);
+        if (seq) {
+            command c;
+            memset(&c, 0, sizeof(c));
+            c.seq = seq;
+            c.kind = kind;
+            post_ack(rt, ACK_TSK_DONE, &c, ERR_FAULT_ACTIVE, reason);
+        }
+        rt->stop_requested = 1;
+    }
+    if (bits & FAULT_FATAL)
+        rt->exit_requested = 1;
+}
+
+static void leave_running(modicas_runtime *rt)
+{
+    tasks_stop(rt);
+    /* Brakes on before anything else may move the arm. */
+    memset(rt->brake_release, 0, sizeof(rt->brake_release));
+    rt->stop_requested = 0;
+    rt->state = rt->exit_requested ? SYS_EXIT : SYS_WAIT;
+}
+
+/* ---- commands ------------------------------------------------------------------------------ */
+
+static void apply_config(modicas_runtime *rt, const command *c)
+{
+    const double *tcp = c->u.config.tcp;
+    if (isfinite(tcp[0])) {
+        for (int i = 0; i < 6; i++)
+            rt->cfg.tcp[i] = tcp[i];
+        pa10_kin_set_tcp(&rt->kin, tcp[0], tcp[1], tcp[2], tcp[3], tcp[4], tcp[5]);
+        rt->rob.p.kin = rt->kin;
+    }
+    if (isfinite(c->u.config.tool_mass))
+        rt->cfg.tool_mass = c->u.config.tool_mass;
+    if (isfinite(c->u.config.tool_com[0]))
+        memcpy(rt->cfg.tool_com, c->u.config.tool_com, sizeof(rt->cfg.tool_com));
+    if (c->u.config.loops) {
+        rt->task[TASK_HPL_FTS].enabled = (c->u.config.loops >> 1) & 1u;
+        rt->task[TASK_HPL_NAV].enabled = (c->u.config.loops >> 2) & 1u;
+    }
+}
+
+static void do_get(modicas_runtime *rt, const command *c)
+{
+    double d[ACK_MAX_DATA];
+    int n = 0;
+    switch (c->u.get.var) {
+    case VAR_JOINTS:
+        for (int i = 0; i < 6; i++)
+            d[n++] = rt->robot.q[i];
+        break;
+    case VAR_TCP: {
+        for (int i = 0; i < 3; i++)
+            d[n++] = rt->fk.base_T_tcp.p.v[i];
+        double r, p, y;
+        kin_rot_to_rpy(&rt->fk.base_T_tcp.R, &r, &p, &y);
+        d[n++] = r;
+        d[n++] = p;
+        d[n++] = y;
+        break;
+    }
+    case VAR_STATE:
+        d[n++] = rt->state;
+        d[n++] = rt->rob.sub;
+        d[n++] = rt->faults;
+        d[n++] = brake_mask(rt);
+        d[n++] = rt->out.servo_on;
+        break;
+    case VAR_WRENCH:
+        for (int i = 0; i < 6; i++)
+            d[n++] = rt->fts.wrench_tcp[i];
+        break;
+    case VAR_TIMING:
+        d[n++] = (double)rt->tick;
+        d[n++] = rt->t;
+        d[n++] = rt->overruns_in_row;
+        break;
+    default:
+        post_ack(rt, ACK_CMD_FAIL, c, ERR_BAD_ARGUMENT, "GET: unknown variable");
+        return;
+    }
+    post_ack_data(rt, c, d, n);
+}
+
+static void do_set(modicas_runtime *rt, const command *c)
+{
+    switch (c->u.set.var) {
+    case VAR_IK:
+        rt->cfg.ik = c->u.set.v[0] != 0.0 ? IK_ADJOINT : IK_DLS;
+        rt->rob.p.ik_cvel = rt->rob.p.ik_lin =
+            rt->cfg.ik == IK_ADJOINT ? CTL_IK_ADJOINT : CTL_IK_DLS;
+        break;
+    case VAR_TCP:
+        if (rt->state == SYS_RUNNING && rt->rob.sub != ROB_HOLD && rt->rob.sub != ROB_OFF) {
+            post_ack(rt, ACK_CMD_FAIL, c, ERR_WRONG_STATE, "SET tcp: only while the arm holds");
+            return;
+        }
+        for (int i = 0; i < 6; i++)
+            rt->cfg.tcp[i] = c->u.set.v[i];
+        pa10_kin_set_tcp(&rt->kin, c->u.set.v[0], c->u.set.v[1], c->u.set.v[2],
+                         c->u.set.v[3], c->u.set.v[4], c->u.set.v[5]);
+        rt->rob.p.kin = rt->kin;
+        break;
+    case VAR_TOOL:
+        rt->cfg.tool_mass = c->u.set.v[0];
+        for (int i = 0; i < 3; i++)
+            rt->cfg.tool_com[i] = c->u.set.v[1 + i];
+        break;
+    default:
+        post_ack(rt, ACK_CMD_FAIL, c, ERR_BAD_ARGUMENT, "SET: unknown variable");
+        return;
+    }
+    post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
+}
+
+static int moving(const modicas_runtime *rt)
+{
+    return rt->rob.sub != ROB_HOLD && rt->rob.sub != ROB_OFF;
+}
+
+/* The cycle takes one command (step 5 of the cycle). The parser checked it
+ * against the state it saw; the state may have changed since (a fault), so
+ * the state is checked again here. */
+static void take_command(modicas_runtime *rt, const command *c)
+{
+    rt->last_seq = c->seq;
+    if (!cmd_allowed(rt->state, c->kind)) {
+        char why[96];
+        snprintf(why, sizeof(why), "%s is not accepted in state %s", cmd_name(c->kind),
+                 sys_state_name(rt->state));
+        post_ack(rt, ACK_CMD_FAIL, c, ERR_WRONG_STATE, why);
+        return;
+    }
+    if (rt->owner && c->host != rt->owner && c->kind != CMD_GET) {
+        post_ack(rt, ACK_CMD_FAIL, c, ERR_NOT_OWNER, "another host initialised this target");
+        return;
+    }
+    if ((rt->stop_requested || rt->exit_requested) && c->kind != CMD_GET &&
+        c->kind != CMD_EXIT) {
+        post_ack(rt, ACK_CMD_FAIL, c, ERR_WRONG_STATE, "the running state is ending");
+        return;
+    }
+    switch (c->kind) {
+    case CMD_INIT:
+        apply_config(rt, c);
+        rt->owner = c->host;
+        rt->state = SYS_WAIT;
+        post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
+        post_ack(rt, ACK_INIT_DONE, c, ERR_NONE, NULL);
+        return;
+    case CMD_START: {
+        if (rt->faults) {
+            char why[96];
+            snprintf(why, sizeof(why), "a fault is latched (%.60s): RESET first", rt->fault_reason);
+            post_ack(rt, ACK_CMD_FAIL, c, ERR_FAULT_ACTIVE, why);
+            return;
+        }
+        if (rt->emergency) {
+            post_ack(rt, ACK_CMD_FAIL, c, ERR_BRAKES,
+                     "brakes released in emergency mode: UNLOCK lock before START");
+            return;
+        }
+        char why[96] = "";
+        if (tasks_start(rt, why, sizeof(why)) != 0) {
+            post_ack(rt, ACK_CMD_FAIL, c, ERR_HAL, why);
+            return;
+        }
+        memset(rt->brake_release, 0, sizeof(rt->brake_release));
+        rt->state = SYS_RUNNING;
+        post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
+        return;
+    }
+    case CMD_STOP:
+        rt->stop_requested = 1;
+        tcl_rob_ramp(&rt->rob);
+        post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
+        return;
+    case CMD_EXIT:
+        rt->exit_requested = 1;
+        if (rt->state == SYS_RUNNING) {
+            rt->stop_requested = 1;
+            tcl_rob_ramp(&rt->rob);
+        } else {
+            rt->state = SYS_EXIT;
+        }
+        post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
+        return;
+    case CMD_ABORT: {
+        uint32_t seq = rt->rob.active_wait ? rt->rob.active_seq : 0;
+        cmd_kind kind = (cmd_kind)rt->rob.active_kind;
+        tcl_rob_ramp(&rt->rob);
+        post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
+        if (seq) {
+            command t;
+            memset(&t, 0, sizeof(t));
+            t.seq = seq;
+            t.kind = kind;
+            post_ack(rt, ACK_TSK_DONE, &t, ERR_SUPERSEDED, "aborted");
+        }
+        return;
+    }
+    case CMD_RESET: {
+        int rc = hal_robot_clear_fault(rt->hal);
+        if (rc != HAL_OK && rc != HAL_ENOTSUP) {
+            post_ack(rt, ACK_CMD_FAIL, c, ERR_HAL, hal_strerror(rc));
+            return;
+        }
+        if (rt->faults & FAULT_FATAL) {
+            post_ack(rt, ACK_CMD_FAIL, c, ERR_FAULT_ACTIVE, "the fault is not recoverable");
+            return;
+        }
+        rt->faults = 0;
+        rt->fault_reason[0] = '\0';
+        safety_reset(&rt->rob.safety);
+        post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
+        return;
+    }
+    case CMD_UNLOCK: {
+        int applying = 0;
+        for (int i = 0; i < 6; i++)
+            if (rt->brake_release[i] && !c->u.unlock.release[i])
+                applying = 1;
+        if (rt->state == SYS_RUNNING && applying && moving(rt)) {
+            post_ack(rt, ACK_CMD_FAIL, c, ERR_WRONG_STATE,
+                     "UNLOCK: stop the motion (ABORT) before applying brakes");
+            return;
+        }
+        memcpy(rt->brake_release, c->u.unlock.release, sizeof(rt->brake_release));
+        if (rt->state == SYS_WAIT) {
+            /* The emergency mode: brakes released, servos off (4.3.1). */
+            rt->emergency = brake_mask(rt) != 0;
+        } else if (rt->state == SYS_RUNNING) {
+            /* Holding where the brakes let go. */
+            tcl_rob_init(&rt->rob, &rt->rob.p, rt->cfg.hold_kp, rt->robot.q);
+        }
+        post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
+        return;
+    }
+    case CMD_GET:
+        do_get(rt, c);
+        return;
+    case CMD_SET:
+        do_set(rt, c);
+        return;
+    case CMD_JVEL:
+    case CMD_CVEL:
+    case CMD_PTP:
+    case CMD_LIN:
+        if (!brakes_all_released(rt)) {
+            post_ack(rt, ACK_CMD_FAIL, c, ERR_BRAKES, "motion needs every brake released (UNLOCK)");
+            return;
+        }
+        if (rt->rob.active_wait && rt->rob.active_seq && rt->rob.active_seq != c->seq) {
+            command t;
+            memset(&t, 0, sizeof(t));
+            t.seq = rt->rob.active_seq;
+            t.kind = (cmd_kind)rt->rob.active_kind;
+            post_ack(rt, ACK_TSK_DONE, &t, ERR_SUPERSEDED, "replaced by a newer command");
+        }
+        tcl_rob_request(&rt->rob, c);
+        post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
+        return;
+    case CMD_GVF:
+    case CMD_TRK:
+        post_ack(rt, ACK_CMD_FAIL, c, ERR_NOT_AVAILABLE, "not available in this build");
+        return;
+    default:
+        post_ack(rt, ACK_CMD_FAIL, c, ERR_DECODE, "unknown command");
+        return;
+    }
+}
+
+/* ---- one cycle ------------------------------------------------------------------------------ */
+
+static void check_drives(modicas_runtime *rt)
+{
+    uint32_t any = 0;
+    for (int i = 0; i < 6; i++)
+        any |= rt->robot.drive[i];
+    if (any & HAL_DRV_WATCHDOG) {
+        if (!(rt->faults & FAULT_DRIVE_WATCHDOG))
+            raise_fault(rt, FAULT_DRIVE_WATCHDOG, "drive watchdog: set points missed, drive braked");
+    }
+    if (any & HAL_DRV_FAULT) {
+        if (!(rt->faults & FAULT_DRIVE)) {
+            char why[64];
+            int j = 0;
+            while (j < 5 && !(rt->robot.drive[j] & HAL_DRV_FAULT))
+                j++;
+            snprintf(why, sizeof(why), "drive %s reports a fault", ctl_joint_name(j));
+            raise_fault(rt, FAULT_DRIVE, why);
+        }
+    }
+}
+
+int runtime_cycle(modicas_runtime *rt)
+{
+    if (rt->state == SYS_EXIT) {
+        runtime_close(rt);
+        return 0;
+    }
+
+    /* 2. read the HAL; on failure the last state stays in rt->robot and
+     * the fault stops the motion (the drives brake by their watchdog) */
+    int rc = hal_robot_read(rt->hal, &rt->robot);
+    if (rc != HAL_OK) {
+        if (!(rt->faults & FAULT_HAL_READ))
+            raise_fault(rt, FAULT_HAL_READ, "robot read failed");
+        if (++rt->read_failures >= RT_READ_FAIL_FATAL && !(rt->faults & FAULT_FATAL)) {
+            raise_fault(rt, FAULT_FATAL, "robot read failed repeatedly: the interface is gone");
+            rt->state = SYS_EXIT;
+        }
+    } else {
+        rt->read_failures = 0;
+    }
+    if (pa10_fk_compute(&rt->kin, rt->robot.q, &rt->fk) != KIN_OK) {
+        /* Non-finite joint angles from the drives: nothing is trustworthy. */
+        raise_fault(rt, FAULT_FATAL | FAULT_HAL_READ, "joint angles not finite");
+        rt->state = SYS_EXIT;
+    }
+    if (rt->state == SYS_RUNNING)
+        check_drives(rt);
+
+    /* 3.-4. the high-priority loops, in priority order, at their rates */
+    if (rt->state == SYS_RUNNING) {
+        task_loop *tf = &rt->task[TASK_HPL_FTS];
+        if (tf->running && rt->tick % tf->divider == 0) {
+            tf->cycles++;
+            int f = hpl_fts_exec(&rt->fts, rt->hal, &rt->kin, &rt->fk);
+            if (f != HPL_FTS_OK && !(rt->faults & FAULT_FTS)) {
+                static const char *const why[] = { "", "force/torque sensor: no new sample",
+                                                   "force/torque sensor: value not finite",
+                                                   "force/torque sensor: saturated",
+                                                   "force/torque sensor: read failed" };
+                raise_fault(rt, FAULT_FTS | FAULT_TASK, why[f > 0 && f < 5 ? f : 0]);
+            }
+        }
+        task_loop *tn = &rt->task[TASK_HPL_NAV];
+        if (tn->running && rt->tick % tn->divider == 0) {
+            tn->cycles++;
+            if (hpl_nav_exec(&rt->nav, rt->hal, rt->robot.stamp_ns) != 0 &&
+                !(rt->faults & FAULT_NAV))
+                raise_fault(rt, FAULT_NAV | FAULT_TASK, "navigation system: read failed");
+        }
+    }
+
+    /* 5. commands handed over by the parser; a few per cycle so that a
+     * burst cannot stretch one cycle */
+    command c;
+    for (int k = 0; k < 4 && spsc_pop(&rt->cmd_q, &c); k++)
+        take_command(rt, &c);
+
+    /* 6.-7. TCL-ROB and the safety layer */
+    double qd_cmd[6] = { 0 };
+    rt->last_safety = 0;
+    if (rt->state == SYS_RUNNING && rt->task[TASK_TCL_ROB].running) {
+        rt->task[TASK_TCL_ROB].cycles++;
+        ctl_joint_state js;
+        memcpy(js.q, rt->robot.q, sizeof(js.q));
+        memcpy(js.qd, rt->robot.qd, sizeof(js.qd));
+        uint32_t done = 0;
+        uint8_t done_kind = 0;
+        rt->last_safety = tcl_rob_exec(&rt->rob, &js, &rt->fk, rt->t, qd_cmd, &done, &done_kind);
+        if (done) {
+            command t;
+            memset(&t, 0, sizeof(t));
+            t.seq = done;
+            t.kind = (cmd_kind)done_kind;
+            post_ack(rt, ACK_TSK_DONE, &t, ERR_NONE, NULL);
+        }
+        if (safety_is_fault(rt->last_safety) && !(rt->faults & FAULT_SAFETY)) {
+            char why[128], flags[96];
+            safety_flags_str(safety_faults(rt->last_safety), flags, sizeof(flags));
+            snprintf(why, sizeof(why), "safety layer: %s", flags);
+            raise_fault(rt, FAULT_SAFETY, why);
+        }
+        /* With any brake applied the arm only holds: nothing to command. */
+        if (!brakes_all_released(rt))
+            memset(qd_cmd, 0, sizeof(qd_cmd));
+        if (rt->stop_requested && tcl_rob_stopped(&rt->rob))
+            leave_running(rt);
+        else if (rt->faults & (FAULT_DRIVE | FAULT_DRIVE_WATCHDOG | FAULT_HAL_READ))
+            leave_running(rt); /* the drive already stopped and braked by itself */
+    }
+
+    /* 8. write the HAL: servo-ON and brakes in every command */
+    memset(&rt->out, 0, sizeof(rt->out));
+    if (rt->state == SYS_RUNNING) {
+        rt->out.servo_on = 1;
+        memcpy(rt->out.qd, qd_cmd, sizeof(qd_cmd));
+        memcpy(rt->out.brake_release, rt->brake_release, sizeof(rt->out.brake_release));
+    } else if (rt->state == SYS_WAIT && rt->emergency) {
+        memcpy(rt->out.brake_release, rt->brake_release, sizeof(rt->out.brake_release));
+    }
+    if (rt->state != SYS_WAIT)
+        rt->emergency = 0;
+    rc = hal_robot_write(rt->hal, &rt->out);
+    if (rc != HAL_OK && !(rt->faults & FAULT_HAL_WRITE))
+        raise_fault(rt, FAULT_HAL_WRITE, "robot write failed");
+
+    /* 9. publish */
+    telemetry_sample s;
+    memset(&s, 0, sizeof(s));
+    s.tick = rt->tick;
+    s.t = rt->t;
+    s.state = (uint8_t)rt->state;
+    s.substate = (uint8_t)rt->rob.sub;
+    s.servo_on = rt->out.servo_on;
+    s.brakes_released = brake_mask(rt);
+    memcpy(s.q, rt->robot.q, sizeof(s.q));
+    memcpy(s.qd, rt->robot.qd, sizeof(s.qd));
+    memcpy(s.qd_cmd, rt->out.qd, sizeof(s.qd_cmd));
+    memcpy(s.tcp_p, rt->fk.base_T_tcp.p.v, sizeof(s.tcp_p));
+    /* the reference of the cycle just computed (its controller time) */
+    tcl_rob_reference(&rt->rob, rt->t, s.q, s.tcp_p, s.q_ref, s.tcp_ref);
+    kin_quat qq;
+    kin_rot_to_quat(&rt->fk.base_T_tcp.R, &qq);
+    s.tcp_q[0] = qq.w;
+    s.tcp_q[1] = qq.x;
+    s.tcp_q[2] = qq.y;
+    s.tcp_q[3] = qq.z;
+    memcpy(s.wrench, rt->fts.wrench_tcp, sizeof(s.wrench));
+    s.faults = rt->faults;
+    s.safety = rt->last_safety;
+    for (int i = 0; i < 6; i++)
+        s.drive_bits |= rt->robot.drive[i];
+    s.last_seq = rt->last_seq;
+    spsc_push_overwrite(&rt->tel_q, &s);
+    snapshot_publish(rt);
+
+    rt->tick++;
+    rt->t = (double)rt->tick * rt->dt;
+    if (rt->state == SYS_EXIT) {
+        runtime_close(rt);
+        return 0;
+    }
+    return 1;
+}
+
+void runtime_note_overrun(modicas_runtime *rt, int overran)
+{
+    if (!overran) {
+        rt->overruns_in_row = 0;
+        return;
+    }
+    if (++rt->overruns_in_row >= (uint32_t)rt->cfg.overrun_limit && !(rt->faults & FAULT_OVERRUN))
+        raise_fault(rt, FAULT_OVERRUN, "the cycle overran its period repeatedly");
+}

@@ -1,0 +1,187 @@
+/*
+ * runtime.h - the target's state machine (thesis 4.3.1, Fig. 4.10), the task
+ * manager (4.3.2) with its task loops (4.3.3), and one cycle of the
+ * executive (architecture section 2).
+ *
+ * State diagram (sys_state), with the function behind each transition:
+ *
+ *   INITIALIZATION --runtime_open() ok--> CONFIGURATION
+ *        |                                      | INIT from a host (rt_take_command):
+ *        +--hardware failed--> EXIT             |   configuration loaded, INIT-DONE
+ *                                               v
+ *                     +-------------------->  WAIT  <----------------------------+
+ *                     |  STOP (ramp, brakes)    |  START (no latched fault):       |
+ *                     |  recoverable fault      |  task manager starts the loops, |
+ *                     |  (ramp, brakes, source  v  servos on, brakes applied      |
+ *                     +------------------- RUNNING                                 |
+ *                                               |  EXIT (ramp, brakes)             |
+ *                        unrecoverable fault    v                                  |
+ *                        or EXIT ------------> EXIT   (close the HAL: servos off,  |
+ *                                                      brakes on; terminal)       |
+ *   In WAIT: RESET clears a latched fault (if the drives report none); UNLOCK
+ *   is the emergency mode (brakes released with the servos off); INIT again
+ *   reconfigures; SET changes parameters.
+ *
+ * Guarantees per state:
+ *   CONFIGURATION, WAIT: servos off; brakes applied unless the emergency
+ *     UNLOCK released them.
+ *   RUNNING: servos on; motion only with every brake released (UNLOCK) and
+ *     no fault; every output passed the safety layer.
+ *   EXIT: servos off, brakes applied, the HAL closed.
+ *
+ * Faults are sticky: once latched, a fault stays until RESET in WAIT,
+ * because a fault that clears itself hides its cause from the person who
+ * has to look at it.
+ *
+ * Threads: runtime_cycle() runs in the one real-time thread. Commands reach it
+ * through cmd_q (from the command parser), acknowledgements and telemetry
+ * leave through ack_q and tel_q. The parser reads a consistent snapshot of
+ * the state through a seqlock. Nothing in runtime_cycle() allocates, blocks
+ * or prints.
+ */
+#ifndef MODICAS_RUNTIME_H
+#define MODICAS_RUNTIME_H
+
+#include <stdint.h>
+
+#include "command.h"
+#include "config.h"
+#include "hal.h"
+#include "kin/kin_ik.h"
+#include "spsc.h"
+#include "telemetry.h"
+#include "control/tcl_rob.h"
+#include "fts/hpl_fts.h"
+#include "nav/hpl_nav.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Latched fault causes (telemetry `faults`, GET state). */
+enum runtime_fault {
+    FAULT_NONE = 0,
+    FAULT_DRIVE = 1u << 0,          /* a drive reports a fault */
+    FAULT_DRIVE_WATCHDOG = 1u << 1, /* a drive stopped by its own watchdog */
+    FAULT_HAL_READ = 1u << 2,       /* the robot could not be read */
+    FAULT_HAL_WRITE = 1u << 3,      /* set points could not be written */
+    FAULT_SAFETY = 1u << 4,         /* the safety layer found a fault (see safety flags) */
+    FAULT_FTS = 1u << 5,            /* force/torque sensor stale, saturated, NaN */
+    FAULT_NAV = 1u << 6,            /* navigation lost */
+    FAULT_OVERRUN = 1u << 7,        /* the cycle overran its period repeatedly */
+    FAULT_HOST_LOST = 1u << 8,      /* the commanding host disappeared */
+    FAULT_TASK = 1u << 9,           /* a task loop ended by error */
+    FAULT_FATAL = 1u << 31          /* unrecoverable: the runtime goes to EXIT */
+};
+
+/* Task loops under the task manager. */
+typedef enum { TASK_TCL_ROB = 0, TASK_HPL_FTS = 1, TASK_HPL_NAV = 2, TASK__COUNT } task_id;
+
+typedef struct {
+    const char *name;
+    uint8_t enabled;                /* from the configuration */
+    uint8_t running;
+    uint32_t divider;               /* runs every divider-th tick */
+    uint64_t cycles;
+} task_loop;
+
+/* The snapshot the command parser reads (seqlock-protected). */
+typedef struct {
+    sys_state state;
+    rob_substate substate;
+    uint32_t faults;
+    uint32_t owner;                 /* host that did INIT (0: none) */
+    uint8_t brakes_released;        /* bit mask */
+    uint8_t servo_on;
+    double q[6], qd[6];
+    double tcp_p[3], tcp_R[9];
+    double wrench[6];
+    uint64_t tick;
+    double t;
+} runtime_snapshot;
+
+typedef struct {
+    MODICAS_ATOMIC(uint32_t) seq;
+    runtime_snapshot data;
+} snapshot_lock;
+
+#define RT_CMD_QUEUE 64
+#define RT_ACK_QUEUE 256
+#define RT_TEL_QUEUE 4096
+
+typedef struct {
+    modicas_config cfg;
+    hal_instance *hal;
+    pa10_kin_params kin;
+    double dt;                      /* control period [s] */
+
+    sys_state state;
+    uint32_t owner;                 /* host of the INIT */
+    uint32_t faults;
+    char fault_reason[128];
+    uint8_t emergency;              /* WAIT with the brakes released, servos off */
+    uint8_t brake_release[6];
+    uint8_t exit_requested;         /* EXIT taken: ramp, then exit */
+    uint8_t stop_requested;         /* STOP taken or recoverable fault: ramp, then wait */
+    uint8_t closed;
+
+    task_loop task[TASK__COUNT];
+    tcl_rob rob;
+    hpl_fts fts;
+    hpl_nav nav;
+
+    hal_robot_state robot;
+    hal_robot_command out;
+    pa10_fk fk;
+
+    uint64_t tick;
+    double t;
+    uint32_t last_seq;
+    uint32_t last_safety;
+    uint32_t overruns_in_row;
+    uint32_t read_failures;         /* consecutive failed robot reads */
+
+    /* hand-over queues and their storage */
+    spsc_queue cmd_q, ack_q, tel_q;
+    command cmd_store[RT_CMD_QUEUE];
+    ack ack_store[RT_ACK_QUEUE];
+    telemetry_sample tel_store[RT_TEL_QUEUE];
+    snapshot_lock snap;
+} modicas_runtime;
+
+/* Start-up (not real-time): copies cfg, opens the HAL instance by name,
+ * reads the arm once. Ends in CONFIGURATION, or returns -1 with err (and the
+ * runtime in EXIT). */
+int runtime_open(modicas_runtime *rt, const modicas_config *cfg, char *err, size_t errlen);
+
+/* One cycle of the executive (architecture section 2, steps 2-9): read the
+ * HAL, run the task loops, take commands, control, safety, write the HAL,
+ * publish. Real-time: no allocation, no blocking, no printing.
+ * Returns 1 while the runtime goes on, 0 once it has reached EXIT. */
+int runtime_cycle(modicas_runtime *rt);
+
+/* Called by the executive after a cycle that overran its period. */
+void runtime_note_overrun(modicas_runtime *rt, int overran);
+
+/* Closes the HAL (servos off, brakes applied). Safe to call twice. */
+void runtime_close(modicas_runtime *rt);
+
+/* Reads a consistent copy of the snapshot (any thread). */
+void runtime_snapshot_read(modicas_runtime *rt, runtime_snapshot *out);
+
+/* For the command parser: hand a checked command to the cycle.
+ * 1 if queued, 0 if the queue is full. */
+int runtime_submit(modicas_runtime *rt, const command *c);
+/* Acknowledgements from the cycle, 1 if one was popped. */
+int runtime_pop_ack(modicas_runtime *rt, ack *a);
+/* Posts an ack from outside the cycle (the parser's CMD-FAIL). */
+int runtime_post_ack(modicas_runtime *rt, const ack *a);
+int runtime_pop_telemetry(modicas_runtime *rt, telemetry_sample *s);
+
+const char *runtime_fault_string(uint32_t faults, char *buf, size_t len);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

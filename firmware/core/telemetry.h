@@ -1,0 +1,48 @@
+/*
+ * telemetry.h - one sample per control cycle, published by the real-time
+ * cycle into a ring (full: the oldest is dropped and counted, the cycle
+ * never waits), drained by the recorder (CSV) and later by the DTM.
+ *
+ * Everything in a sample is a function of the simulated inputs only: no
+ * wall-clock values (those go to the timing statistics), so that two runs
+ * of the same scenario in --clock sim give byte-identical CSV files.
+ *
+ * CSV units: SI, named in the header (q1_rad, tcp_x_m, fx_n, ...).
+ */
+#ifndef MODICAS_TELEMETRY_H
+#define MODICAS_TELEMETRY_H
+
+#include <stdint.h>
+#include <stdio.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct {
+    uint64_t tick;
+    double t;                    /* [s] simulated / executive time since start */
+    uint8_t state;               /* sys_state */
+    uint8_t substate;            /* rob_substate */
+    uint8_t servo_on;
+    uint8_t brakes_released;     /* bit i: joint i released */
+    double q[6], qd[6], qd_cmd[6];
+    double q_ref[6];             /* PTP: the joint reference; otherwise q */
+    double tcp_ref[3];           /* LIN: the TCP reference [m]; otherwise tcp_p */
+    double tcp_p[3];             /* [m] */
+    double tcp_q[4];             /* w x y z */
+    double wrench[6];            /* FT wrench at the TCP, TCP frame [N, N m] */
+    uint32_t faults;             /* latched fault flags (runtime_fault bits) */
+    uint32_t safety;             /* safety flags of this cycle */
+    uint32_t drive_bits;         /* OR of the drives' status bits */
+    uint32_t last_seq;           /* last command taken */
+} telemetry_sample;
+
+void telemetry_csv_header(FILE *f);
+void telemetry_csv_row(FILE *f, const telemetry_sample *s);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

@@ -1,0 +1,236 @@
+/*
+ * modicasd - the modicas real-time target: one binary (thesis chapter 4).
+ *
+ * main() reads top to bottom: usage, parse, configure, open the HAL, run the
+ * executive, report, close.
+ *
+ * Exit codes:
+ *   0  the run reached EXIT with no fault latched
+ *   1  the run ended otherwise (a fault, the time limit, a signal)
+ *   2  usage or configuration error (message names the file, line and key)
+ *   3  the HAL instance could not be opened
+ */
+#include <getopt.h>
+#include <inttypes.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "comm/cpm.h"
+#include "core/config.h"
+#include "core/executive.h"
+#include "core/runtime.h"
+#include "core/scenario.h"
+#include "hal.h"
+
+static void usage(FILE *out)
+{
+    fprintf(out,
+            "usage: modicasd [options]\n"
+            "\n"
+            "The modicas target for the PA10-6C: state machine, task loops, motion\n"
+            "controllers, on a HAL instance chosen by name.\n"
+            "\n"
+            "  --hal NAME            HAL instance (");
+    for (const char *const *n = hal_names(); *n; n++)
+        fprintf(out, "%s%s", n == hal_names() ? "" : ", ", *n);
+    fprintf(out,
+            "; default mujoco)\n"
+            "  --clock sim|realtime  lockstep with the plant, or SCHED_FIFO at absolute\n"
+            "                        deadlines (default sim)\n"
+            "  --pace X              sim clock: X times real time (0 = as fast as possible)\n"
+            "  --rate HZ             control rate (default 1000)\n"
+            "  --config FILE         INI configuration (see config/modicasd.ini);\n"
+            "                        without it: built-in defaults, safe for the plant\n"
+            "  --scenario FILE       commands at given ticks/times (docs/scenario.md)\n"
+            "  --telemetry-out FILE  one CSV row per cycle (SI units)\n"
+            "  --ack-log FILE        acknowledgements, one per line ('-' = stdout)\n"
+            "  --max-time S          stop after S seconds of executive time\n"
+            "  --snapshot FILE.png   render the plant at the end (mujoco)\n"
+            "  --stats-json FILE     timing statistics of the run\n"
+            "  --can IFACE           CAN interface for --hal pa10_can\n"
+            "  -v, --verbose         acknowledgements to stderr\n"
+            "  -h, --help            this text\n"
+            "\n"
+            "Exit codes: 0 reached EXIT without a fault; 1 ended otherwise (fault,\n"
+            "time limit, signal); 2 usage or configuration error; 3 HAL open failed.\n");
+}
+
+static void write_stats(const char *path, const exec_stats *st, const modicas_runtime *rt)
+{
+    FILE *f = fopen(path, "w");
+    if (!f) {
+        perror(path);
+        return;
+    }
+    fprintf(f,
+            "{\"cycles\": %" PRIu64 ", \"overruns\": %" PRIu64 ", \"wall_time_s\": %.6f, "
+            "\"sim_time_s\": %.6f, \"speed_x_realtime\": %.3f, "
+            "\"late_p50_s\": %.9f, \"late_p99_s\": %.9f, \"late_p999_s\": %.9f, \"late_max_s\": %.9f, "
+            "\"compute_p50_s\": %.9f, \"compute_p99_s\": %.9f, \"compute_max_s\": %.9f, "
+            "\"final_state\": \"%s\", \"faults\": %u}\n",
+            st->cycles, st->overruns, st->wall_time, st->sim_time,
+            st->wall_time > 0 ? st->sim_time / st->wall_time : 0.0,
+            exec_hist_percentile(st->late_hist, 0.5), exec_hist_percentile(st->late_hist, 0.99),
+            exec_hist_percentile(st->late_hist, 0.999), st->late_max,
+            exec_hist_percentile(st->compute_hist, 0.5),
+            exec_hist_percentile(st->compute_hist, 0.99), st->compute_max,
+            sys_state_name(rt->state), rt->faults);
+    fclose(f);
+}
+
+/* Large: the runtime holds its queues' storage. Static, not on the stack. */
+static modicas_runtime runtime;
+static scenario scen;
+
+int main(int argc, char **argv)
+{
+    static const struct option opts[] = {
+        { "hal", required_argument, 0, 'H' },
+        { "clock", required_argument, 0, 'c' },
+        { "pace", required_argument, 0, 'p' },
+        { "rate", required_argument, 0, 'r' },
+        { "config", required_argument, 0, 'C' },
+        { "scenario", required_argument, 0, 's' },
+        { "telemetry-out", required_argument, 0, 't' },
+        { "ack-log", required_argument, 0, 'a' },
+        { "max-time", required_argument, 0, 'm' },
+        { "snapshot", required_argument, 0, 'S' },
+        { "stats-json", required_argument, 0, 'j' },
+        { "can", required_argument, 0, 'n' },
+        { "verbose", no_argument, 0, 'v' },
+        { "help", no_argument, 0, 'h' },
+        { 0, 0, 0, 0 },
+    };
+    const char *hal = NULL, *clock = NULL, *config = NULL, *scen_path = NULL;
+    const char *tel = NULL, *acklog = NULL, *snapshot = NULL, *stats = NULL, *can = NULL;
+    double pace = -1, rate = -1, max_time = -1;
+    int verbose = 0;
+    int o, idx = -1;
+    while ((idx = -1, o = getopt_long(argc, argv, "vh", opts, &idx)) != -1) {
+        char *end = NULL;
+        switch (o) {
+        case 'H': hal = optarg; break;
+        case 'c': clock = optarg; break;
+        case 'p': pace = strtod(optarg, &end); break;
+        case 'r': rate = strtod(optarg, &end); break;
+        case 'C': config = optarg; break;
+        case 's': scen_path = optarg; break;
+        case 't': tel = optarg; break;
+        case 'a': acklog = optarg; break;
+        case 'm': max_time = strtod(optarg, &end); break;
+        case 'S': snapshot = optarg; break;
+        case 'j': stats = optarg; break;
+        case 'n': can = optarg; break;
+        case 'v': verbose = 1; break;
+        case 'h': usage(stdout); return 0;
+        default: usage(stderr); return 2;
+        }
+        if (end && (*end != '\0' || end == optarg)) {
+            fprintf(stderr, "modicasd: --%s: '%s' is not a number\n",
+                    idx >= 0 ? opts[idx].name : "?", optarg);
+            return 2;
+        }
+    }
+    if (optind < argc) {
+        fprintf(stderr, "modicasd: unexpected argument '%s'\n", argv[optind]);
+        usage(stderr);
+        return 2;
+    }
+
+    modicas_config cfg;
+    config_defaults(&cfg);
+    char err[512];
+    if (config && config_load(&cfg, config, err, sizeof(err)) != 0) {
+        fprintf(stderr, "modicasd: %s\n", err);
+        return 2;
+    }
+    /* The command line wins over the file. */
+    if (hal) {
+        if (strlen(hal) >= sizeof(cfg.hal)) {
+            fprintf(stderr, "modicasd: --hal: name too long\n");
+            return 2;
+        }
+        strcpy(cfg.hal, hal);
+    }
+    if (can) {
+        if (strlen(can) >= sizeof(cfg.can_iface)) {
+            fprintf(stderr, "modicasd: --can: name too long\n");
+            return 2;
+        }
+        strcpy(cfg.can_iface, can);
+    }
+    if (clock) {
+        if (strcmp(clock, "sim") == 0)
+            cfg.clock = CLOCK_MODE_SIM;
+        else if (strcmp(clock, "realtime") == 0)
+            cfg.clock = CLOCK_MODE_REALTIME;
+        else {
+            fprintf(stderr, "modicasd: --clock: expected sim or realtime, got '%s'\n", clock);
+            return 2;
+        }
+    }
+    if (pace >= 0) cfg.pace = pace;
+    if (rate > 0) cfg.rate_hz = rate;
+    if (max_time >= 0) cfg.max_time = max_time;
+    if (rate == 0 || (rate > 0 && (rate < 10 || rate > 10000))) {
+        fprintf(stderr, "modicasd: --rate: %g is outside [10, 10000] Hz\n", rate);
+        return 2;
+    }
+    if (config_validate(&cfg, err, sizeof(err)) != 0) {
+        fprintf(stderr, "modicasd: %s\n", err);
+        return 2;
+    }
+
+    scen.n = 0;
+    if (scen_path && scenario_load(&scen, scen_path, err, sizeof(err)) != 0) {
+        fprintf(stderr, "modicasd: %s\n", err);
+        return 2;
+    }
+
+    hal_instance *inst = hal_find(cfg.hal);
+    if (inst) {
+        char warn[1024];
+        if (hal_missing_services(inst, warn, sizeof(warn)) > 0)
+            fputs(warn, stderr);
+    }
+    if (runtime_open(&runtime, &cfg, err, sizeof(err)) != 0) {
+        fprintf(stderr, "modicasd: %s\n", err);
+        return inst ? 3 : 2;
+    }
+    cpm parser;
+    cpm_init(&parser, &runtime);
+
+    FILE *tf = NULL, *af = NULL;
+    if (tel && !(tf = fopen(tel, "w"))) {
+        perror(tel);
+        runtime_close(&runtime);
+        return 2;
+    }
+    if (acklog) {
+        af = strcmp(acklog, "-") == 0 ? stdout : fopen(acklog, "w");
+        if (!af) {
+            perror(acklog);
+            runtime_close(&runtime);
+            return 2;
+        }
+    }
+    exec_options eo = { tf, af, verbose, cfg.pace, cfg.max_time, snapshot, stats != NULL,
+                        NULL, NULL, NULL };
+    static exec_stats st;
+    int rc = executive_run(&runtime, &parser, &scen, &eo, &st);
+    if (tf)
+        fclose(tf);
+    if (af && af != stdout)
+        fclose(af);
+    if (stats)
+        write_stats(stats, &st, &runtime);
+    if (rc < 0)
+        return 1;
+    if (runtime.faults) {
+        char fb[128];
+        fprintf(stderr, "modicasd: ended with fault %s: %s\n",
+                runtime_fault_string(runtime.faults, fb, sizeof(fb)), runtime.fault_reason);
+    }
+    return rc == 0 ? 0 : 1;
+}

@@ -1,0 +1,248 @@
+/*
+ * hal.h - the hardware abstraction layer: robot arm, force/torque sensor,
+ * navigation system, and the selector that finds an instance by name
+ * (thesis 4.4).
+ *
+ * Shape (Zephyr's driver model): one API struct of function pointers; each
+ * instance is a constant descriptor (name, capability mask, API, config) plus
+ * a mutable data block, both defined statically by the instance's file. The
+ * public functions below are thin wrappers; an optional slot that is NULL
+ * answers HAL_ENOTSUP ("service not supported by the running instance"),
+ * which the selector reports as a warning when the instance is chosen.
+ *
+ * Lifecycle of an instance (libfranka/ros2_control terms):
+ *
+ *   [closed] --hal_open()--> [configured: states readable, servos off,
+ *                             brakes applied] --write(servo_on)--> [active]
+ *   any --hal_close()--> [closed]   (servos off, brakes applied first)
+ *
+ * Real-time contract: hal_robot_read/write, hal_fts_read, hal_nav_read and
+ * hal_sim_step are called from the cyclic executive: they must not block,
+ * allocate or print. hal_open/hal_close/hal_render_png are not real-time.
+ *
+ * The PA10's semantics are kept in every instance: servo-ON and the brake of
+ * each joint are part of every command written; a drive that gets no new
+ * command for HAL_WATCHDOG_CYCLES control cycles stops and applies its brakes
+ * by itself (the PA10 drive does this after 3 missed 2 ms cycles).
+ *
+ * Units: SI. Joint angles [rad], joint rates [rad/s], forces [N], torques
+ * [N m], positions [m], time stamps [ns] on the executive's clock.
+ */
+#ifndef MODICAS_HAL_H
+#define MODICAS_HAL_H
+
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define HAL_NJ 6
+#define HAL_WATCHDOG_CYCLES 3
+#define HAL_NAV_MAX_BODIES 4
+
+/* Return values of every HAL function. */
+enum hal_status {
+    HAL_OK = 0,
+    HAL_ENOTSUP = -1,   /* the instance lacks this service */
+    HAL_EINVAL = -2,    /* bad argument (non-finite, out of range, bad name) */
+    HAL_EIO = -3,       /* the device failed (bus error, model failed to load) */
+    HAL_ESTATE = -4,    /* not opened / already opened */
+    HAL_ENODATA = -5    /* nothing new this cycle (not an error by itself) */
+};
+
+/* ---- Robot arm ------------------------------------------------------------ */
+
+/* Per-joint drive status bits. */
+enum hal_drive_bits {
+    HAL_DRV_SERVO_ON = 1u << 0,     /* the servo loop is active */
+    HAL_DRV_BRAKE_ON = 1u << 1,     /* the brake is applied */
+    HAL_DRV_WATCHDOG = 1u << 2,     /* stopped by the drive's own watchdog (latched) */
+    HAL_DRV_FAULT = 1u << 3,        /* drive fault (latched until clear_fault) */
+    HAL_DRV_TORQUE_SAT = 1u << 4,   /* the torque limit was reached this cycle */
+    HAL_DRV_LIMIT = 1u << 5         /* the joint sits at its mechanical limit */
+};
+
+typedef struct {
+    double q[HAL_NJ];               /* [rad] */
+    double qd[HAL_NJ];              /* [rad/s] */
+    double tau[HAL_NJ];             /* motor torque of the last servo step [N m] (0 if unknown) */
+    uint32_t drive[HAL_NJ];         /* hal_drive_bits */
+    uint64_t stamp_ns;              /* when the values were sampled */
+} hal_robot_state;
+
+typedef struct {
+    double qd[HAL_NJ];              /* velocity set points [rad/s] */
+    uint8_t servo_on;               /* 1: servo loops on (all joints) */
+    uint8_t brake_release[HAL_NJ];  /* 1: brake of that joint released */
+} hal_robot_command;
+
+/* ---- Force/torque sensor ---------------------------------------------------- */
+
+enum hal_fts_bits {
+    HAL_FTS_VALID = 1u << 0,
+    HAL_FTS_SATURATED = 1u << 1,
+    HAL_FTS_STALE = 1u << 2         /* no new sample since the last read */
+};
+
+typedef struct {
+    double raw[6];                  /* raw gauge values [V or counts, instance-defined] */
+    uint32_t status;                /* hal_fts_bits */
+    uint64_t stamp_ns;
+    uint32_t seq;                   /* increments with every new sample */
+} hal_fts_sample;
+
+/* ---- Navigation system ------------------------------------------------------ */
+
+typedef struct {
+    double p[3];                    /* position in the camera frame [m] */
+    double q[4];                    /* orientation w, x, y, z */
+    uint8_t valid;
+} hal_nav_body;
+
+typedef struct {
+    hal_nav_body body[HAL_NAV_MAX_BODIES]; /* 0: tool marker, 1: patient marker */
+    uint32_t n_bodies;
+    uint64_t stamp_ns;              /* when the camera took the frame */
+    uint32_t seq;                   /* increments with every new frame */
+} hal_nav_frame;
+
+/* ---- Simulation-only services (sim_hal) ------------------------------------- */
+
+/* The simulated surgeon's hand on the handle. */
+typedef enum {
+    HAL_HAND_OFF = 0,               /* nobody touches the handle */
+    HAL_HAND_WRENCH = 1,            /* a given wrench at the TCP, base frame */
+    HAL_HAND_SPRING = 2             /* spring-damper toward a (moving) target pose */
+} hal_hand_mode;
+
+typedef struct {
+    hal_hand_mode mode;
+    double wrench[6];               /* HAL_HAND_WRENCH: [N; N m] at the TCP, base frame */
+    double target_p[3];             /* HAL_HAND_SPRING: target position [m] */
+    double target_v[3];             /* ... moving at this velocity [m/s] */
+    double target_R[9];             /* ... target orientation (row-major), or all 0: keep current */
+    double k_lin, d_lin;            /* [N/m], [N s/m] */
+    double k_rot, d_rot;            /* [N m/rad], [N m s/rad] */
+    double f_max;                   /* clamp of the hand's force [N] (0: none) */
+    double tremor_amp;              /* [N], sinusoid along tremor_dir */
+    double tremor_hz;               /* 8-12 Hz physiological tremor */
+    double tremor_dir[3];
+    double noise_sigma;             /* white noise on the hand force [N] */
+    uint8_t switch_pressed;         /* the handle's enabling switches (bit 0, bit 1) */
+} hal_hand;
+
+/* Faults a simulated instance can be told to show (tests, pa10-sim). */
+typedef enum {
+    HAL_INJECT_NONE = 0,
+    HAL_INJECT_DRIVE_FAULT = 1,     /* arg: joint 0..5 reports HAL_DRV_FAULT (latched) */
+    HAL_INJECT_READ_ERROR = 2,      /* arg: number of robot reads that fail (HAL_EIO) */
+    HAL_INJECT_FTS_STALE = 3,       /* arg: number of control periods without a new sample */
+    HAL_INJECT_FTS_NAN = 4,         /* next FT sample is NaN */
+    HAL_INJECT_STOP_WRITES = 5      /* arg: the next arg writes are lost (drive watchdog) */
+} hal_inject_kind;
+
+/* ---- Instance descriptor ------------------------------------------------------ */
+
+enum hal_caps {
+    HAL_CAP_ROBOT = 1u << 0,
+    HAL_CAP_FTS = 1u << 1,
+    HAL_CAP_NAV = 1u << 2,
+    HAL_CAP_SIM = 1u << 3,          /* a simulated plant: sim_step, hand */
+    HAL_CAP_RENDER = 1u << 4        /* offscreen snapshots */
+};
+
+/* Options given to hal_open(); instances read what applies to them. */
+typedef struct {
+    double control_period;          /* [s] of the executive, for the watchdog */
+    double q0[HAL_NJ];              /* initial joint angles of a simulated arm [rad] */
+    uint64_t seed;                  /* for every simulated noise source */
+    const char *model_path;         /* MJCF file for the MuJoCo plant */
+    const char *can_iface;          /* CAN interface for pa10_can */
+    /* simulated sensor imperfections */
+    double fts_noise_sigma;         /* [N] (torques: sigma * 0.1 m) */
+    double fts_bias_drift;          /* bias random walk [N/sqrt(s)] */
+    double nav_rate_hz;             /* default 60 */
+    double nav_noise_sigma;         /* [m] */
+    double nav_latency;             /* [s] */
+    /* tool on the handle, for a plant that models it */
+    double tool_mass;               /* [kg] */
+    double tool_com[3];             /* in the flange frame [m] */
+} hal_options;
+
+void hal_options_default(hal_options *o);
+
+struct hal_instance;
+
+/* The slots. Mandatory slots are marked (M); optional ones (O) may be NULL.
+ * Each operation is documented at its public wrapper below. */
+typedef struct hal_api {
+    int (*open)(struct hal_instance *inst, const hal_options *opt);          /* (M) */
+    void (*close)(struct hal_instance *inst);                                /* (M) */
+    int (*robot_read)(struct hal_instance *inst, hal_robot_state *st);       /* (O) */
+    int (*robot_write)(struct hal_instance *inst, const hal_robot_command *c); /* (O) */
+    int (*robot_clear_fault)(struct hal_instance *inst);                     /* (O) */
+    int (*fts_read)(struct hal_instance *inst, hal_fts_sample *s);           /* (O) */
+    int (*nav_read)(struct hal_instance *inst, hal_nav_frame *f);            /* (O) */
+    int (*sim_step)(struct hal_instance *inst, double dt);                   /* (O) */
+    int (*sim_set_hand)(struct hal_instance *inst, const hal_hand *h);       /* (O) */
+    int (*sim_true_wrench)(struct hal_instance *inst, double w[6]);          /* (O) */
+    int (*render_png)(struct hal_instance *inst, const char *path, int w, int h); /* (O) */
+    int (*sim_inject)(struct hal_instance *inst, hal_inject_kind kind, int arg);  /* (O) */
+} hal_api;
+
+typedef struct hal_instance {
+    const char *name;               /* unique; what --hal selects */
+    const char *description;
+    uint32_t caps;                  /* hal_caps: what it can do, as data */
+    const hal_api *api;
+    void *data;                     /* the instance's mutable state (static storage) */
+    int opened;
+} hal_instance;
+
+/* ---- Selector ------------------------------------------------------------------ */
+
+/* Finds an instance by name. Returns it or NULL. */
+hal_instance *hal_find(const char *name);
+/* Names of all instances, NULL-terminated (for --help). */
+const char *const *hal_names(void);
+/* Writes one warning line per service the instance lacks into buf
+ * (for the selector's "not supported" warning); returns the count. */
+int hal_missing_services(const hal_instance *inst, char *buf, int buflen);
+
+/* ---- Public wrappers ------------------------------------------------------------- */
+
+/* Opens the instance: hardware or model up, states readable, servos off,
+ * brakes applied. HAL_OK, HAL_ESTATE (already open), HAL_EIO, HAL_EINVAL. */
+int hal_open(hal_instance *inst, const hal_options *opt);
+/* Servos off, brakes applied, resources released. Safe to call twice. */
+void hal_close(hal_instance *inst);
+/* Latest joint state. HAL_OK, HAL_ENOTSUP, HAL_ESTATE, HAL_EIO. */
+int hal_robot_read(hal_instance *inst, hal_robot_state *st);
+/* Writes set points, servo-ON and brakes for the next cycle (each call feeds
+ * the drive watchdog). HAL_OK, HAL_ENOTSUP, HAL_ESTATE, HAL_EINVAL (non-finite). */
+int hal_robot_write(hal_instance *inst, const hal_robot_command *c);
+/* Clears latched drive faults and the watchdog latch. */
+int hal_robot_clear_fault(hal_instance *inst);
+/* Latest FT sample; HAL_ENODATA with status STALE if nothing new. */
+int hal_fts_read(hal_instance *inst, hal_fts_sample *s);
+/* Latest navigation frame; HAL_ENODATA if no new frame since the last read. */
+int hal_nav_read(hal_instance *inst, hal_nav_frame *f);
+/* Advances a simulated plant by dt [s] (lockstep, --clock sim). */
+int hal_sim_step(hal_instance *inst, double dt);
+/* Sets the simulated hand. */
+int hal_sim_set_hand(hal_instance *inst, const hal_hand *h);
+/* The true wrench on the handle at the sensor (oracle for tests). */
+int hal_sim_true_wrench(hal_instance *inst, double w[6]);
+/* Renders the current scene to a PNG file (not real-time). */
+int hal_render_png(hal_instance *inst, const char *path, int w, int h);
+/* Makes a simulated instance show a fault (tests). */
+int hal_sim_inject(hal_instance *inst, hal_inject_kind kind, int arg);
+
+const char *hal_strerror(int status);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* MODICAS_HAL_H */
