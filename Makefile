@@ -75,10 +75,11 @@ KINTOOL_OBJ := $(KINTOOL_SRC:%.cpp=$(OBJ)/%.o)
 BENCH_KIN_SRC := bench/bench_kin.cpp
 BENCH_KIN_OBJ := $(BENCH_KIN_SRC:%.cpp=$(OBJ)/%.o)
 
-PROGRAMS := $(BIN)/modicasd $(BIN)/unit_tests $(BIN)/modicas-kin $(BIN)/bench_kin
+PROGRAMS := $(BIN)/modicasd $(BIN)/unit_tests $(BIN)/modicas-kin $(BIN)/bench_kin \
+            $(BIN)/bench_runtime
 
 # ---- top-level targets -------------------------------------------------------
-.PHONY: all test unit asan tooltests bench demo clean deps
+.PHONY: all test unit asan tooltests bench bench-run demo clean deps
 
 all: $(PROGRAMS)
 
@@ -87,8 +88,12 @@ deps:
 
 # `make test` brings its own dependencies, then builds in a second make so
 # that pkg-config answers are taken after the install.
+# TEST_STEPS / BENCH_STEPS: extra steps that fragments in mk/ append.
+TEST_STEPS  ?=
+BENCH_STEPS ?=
+
 test: deps
-	@$(MAKE) --no-print-directory unit asan tooltests
+	@$(MAKE) --no-print-directory unit asan tooltests $(TEST_STEPS)
 	@echo "make test: all test suites passed"
 
 unit: $(BIN)/unit_tests
@@ -100,14 +105,18 @@ asan: $(BIN)/unit_tests_asan
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
 	  $(BIN)/unit_tests_asan --gtest_brief=1
 
-tooltests: $(BIN)/modicas-kin
+tooltests: $(BIN)/modicas-kin $(BIN)/modicasd
 	@echo "== command-line tool tests =="
 	bash tests/tools/test_modicas_kin.sh $(BIN)/modicas-kin
+	bash tests/tools/test_modicasd.sh $(BIN)/modicasd
 
 bench: deps
-	@$(MAKE) --no-print-directory $(BIN)/bench_kin
+	@$(MAKE) --no-print-directory bench-run
+
+bench-run: $(BIN)/bench_kin $(BIN)/bench_runtime $(BENCH_STEPS)
 	@mkdir -p $(BUILD)/bench
 	$(BIN)/bench_kin --out $(BUILD)/bench/kin.json
+	$(BIN)/bench_runtime --out $(BUILD)/bench/runtime.json
 
 demo: deps
 	@$(MAKE) --no-print-directory all
@@ -164,6 +173,10 @@ $(BIN)/modicas-kin: $(KINTOOL_OBJ) $(KIN_LIB)
 	@mkdir -p $(@D)
 	$(CXX) $(CXXFLAGS) -o $@ $(KINTOOL_OBJ) $(KIN_LIB) $(LDLIBS_C)
 
+$(BIN)/bench_runtime: $(OBJ)/bench/bench_runtime.o $(ALL_LIBS)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -o $@ $< $(call LINK_ALL,$(ALL_LIBS))
+
 $(BIN)/bench_kin: $(BENCH_KIN_OBJ) $(KIN_LIB)
 	@mkdir -p $(@D)
 	$(CXX) $(CXXFLAGS) -o $@ $(BENCH_KIN_OBJ) $(KIN_LIB) $(KDL_LIBS) $(LDLIBS_C)
@@ -192,5 +205,9 @@ $(ASANOBJ)/%.o: %.c
 $(ASANOBJ)/%.o: %.cpp
 	@mkdir -p $(@D)
 	$(CXX) $(CPPFLAGS) $(CXXFLAGS) $(SANFLAGS) -c $< -o $@
+
+# Fragments of subsystems (DDS, CAN, ...): each adds its sources, programs
+# and test steps; see mk/README.
+-include $(sort $(wildcard mk/*.mk))
 
 -include $(shell find $(BUILD) -name '*.d' 2>/dev/null)

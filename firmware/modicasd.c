@@ -216,7 +216,7 @@ int main(int argc, char **argv)
         }
     }
     exec_options eo = { tf, af, verbose, cfg.pace, cfg.max_time, snapshot, stats != NULL,
-                        NULL, NULL, NULL };
+                        NULL, NULL, NULL, NULL, NULL };
     static exec_stats st;
     int rc = executive_run(&runtime, &parser, &scen, &eo, &st);
     if (tf)

@@ -90,6 +90,8 @@ typedef struct {
     uint32_t status;                /* hal_fts_bits */
     uint64_t stamp_ns;
     uint32_t seq;                   /* increments with every new sample */
+    uint8_t switches;               /* the handle's two enabling switches (bit 0, bit 1),
+                                       wired through the sensor's electronics */
 } hal_fts_sample;
 
 /* ---- Navigation system ------------------------------------------------------ */

@@ -202,13 +202,18 @@ static int run_sim(modicas_runtime *rt, cpm *parser, const scenario *sc,
                 return -1;
             }
         }
-        if (opt->pace > 0) {
-            double target = wall0 + (double)st->cycles * dt / opt->pace;
-            double wait = target - now_s();
-            if (wait > 0) {
-                struct timespec ts = { (time_t)wait, (long)((wait - floor(wait)) * 1e9) };
-                nanosleep(&ts, NULL);
-            }
+        double wait = 0.0;
+        if (opt->pace > 0)
+            wait = wall0 + (double)st->cycles * dt / opt->pace - now_s();
+        if (opt->poll) {
+            /* the comm side may sleep on its waitset while we pace */
+            opt->poll(opt->poll_user, parser, wait > 0 ? wait : 0.0);
+            if (opt->pace > 0)
+                wait = wall0 + (double)st->cycles * dt / opt->pace - now_s();
+        }
+        if (wait > 0) {
+            struct timespec ts = { (time_t)wait, (long)((wait - floor(wait)) * 1e9) };
+            nanosleep(&ts, NULL);
         }
     }
     st->wall_time = now_s() - wall0;
@@ -348,8 +353,12 @@ static int run_realtime(modicas_runtime *rt, cpm *parser, const scenario *sc,
         double t = now_s() - wall0;
         feeder_run(&f, rt, parser, t, rt->dt, opt);
         drain(rt, &f, opt);
-        struct timespec ts = { 0, 2 * 1000 * 1000 };
-        nanosleep(&ts, NULL);
+        if (opt->poll) {
+            opt->poll(opt->poll_user, parser, 0.001);
+        } else {
+            struct timespec ts = { 0, 1000 * 1000 };
+            nanosleep(&ts, NULL);
+        }
     }
     pthread_join(th, NULL);
     st->wall_time = now_s() - wall0;

@@ -54,6 +54,14 @@ typedef struct {
     void (*on_ack)(void *user, const ack *a);
     void (*on_sample)(void *user, const telemetry_sample *s);
     void *user;
+    /* Optional: the comm side's work between cycles (e.g. taking DDS
+     * commands and handing them to the parser). Called from the one
+     * normal-priority thread, which is the only producer of commands:
+     * in --clock sim after every cycle with timeout 0 (or the pacing wait),
+     * in --clock realtime in the comm loop with a short timeout [s]. It
+     * may block up to timeout. */
+    void (*poll)(void *user, cpm *parser, double timeout);
+    void *poll_user;
 } exec_options;
 
 /* Runs until the runtime reaches EXIT or max_time. Returns 0 if the run
