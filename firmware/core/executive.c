@@ -363,6 +363,8 @@ static int run_realtime(modicas_runtime *rt, cpm *parser, const scenario *sc,
     pthread_join(th, NULL);
     st->wall_time = now_s() - wall0;
     st->sim_time = rt->t;
+    if (opt->snapshot_png && rt->hal->opened)
+        hal_render_png(rt->hal, opt->snapshot_png, 640, 480);
     int ended_in_exit = rt->state == SYS_EXIT;
     runtime_close(rt);
     drain(rt, &f, opt);

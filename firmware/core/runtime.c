@@ -609,10 +609,22 @@ static void check_drives(modicas_runtime *rt)
     }
 }
 
+/* EXIT reached: servos off, brakes applied, now. The HAL stays open (a
+ * snapshot may still be rendered); runtime_close() closes it. */
+static void enter_exit(modicas_runtime *rt)
+{
+    hal_robot_command off;
+    memset(&off, 0, sizeof(off));
+    if (rt->hal && rt->hal->opened)
+        hal_robot_write(rt->hal, &off);
+    memset(rt->brake_release, 0, sizeof(rt->brake_release));
+    rt->state = SYS_EXIT;
+}
+
 int runtime_cycle(modicas_runtime *rt)
 {
     if (rt->state == SYS_EXIT) {
-        runtime_close(rt);
+        enter_exit(rt);
         return 0;
     }
 
@@ -747,7 +759,7 @@ int runtime_cycle(modicas_runtime *rt)
     rt->tick++;
     rt->t = (double)rt->tick * rt->dt;
     if (rt->state == SYS_EXIT) {
-        runtime_close(rt);
+        enter_exit(rt);
         return 0;
     }
     return 1;

@@ -1,0 +1,162 @@
+#!/usr/bin/python3
+"""report_demo.py - summary, plots and report of a modicasd run.
+
+Reads the telemetry CSV (SI units) and the acknowledgement log of a run,
+writes summary.json, report.md and PNG plots into the output folder, and
+prints a short table. Millimetres and degrees in everything it writes.
+
+usage: report_demo.py TELEMETRY.csv ACKS.log OUTDIR [--arm arm.png]
+"""
+import csv
+import json
+import math
+import re
+import sys
+from pathlib import Path
+
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+STATES = ["INITIALIZATION", "CONFIGURATION", "WAIT", "RUNNING", "EXIT"]
+SUBSTATES = ["OFF", "INIT", "HOLD", "JVEL", "CVEL", "PTP", "LIN", "GVF", "TRK", "RAMP"]
+
+
+def load(csv_path):
+    with open(csv_path) as f:
+        rows = list(csv.DictReader(f))
+    return rows
+
+
+def load_acks(path):
+    acks = []
+    pat = re.compile(r"t=(\S+) seq=(\d+) (\S+) (\S+)(.*)")
+    for line in Path(path).read_text().splitlines():
+        m = pat.match(line)
+        if m:
+            acks.append({"t": float(m.group(1)), "seq": int(m.group(2)), "kind": m.group(3),
+                         "cmd": m.group(4), "rest": m.group(5).strip()})
+    return acks
+
+
+def line_deviation(rows, t0, t1):
+    """Largest distance of the TCP from the straight line between its poses
+    at t0 and t1 [mm]."""
+    seg = [r for r in rows if t0 <= float(r["time_s"]) <= t1]
+    if len(seg) < 2:
+        return 0.0
+    p0 = [float(seg[0][k]) for k in ("tcp_x_m", "tcp_y_m", "tcp_z_m")]
+    p1 = [float(seg[-1][k]) for k in ("tcp_x_m", "tcp_y_m", "tcp_z_m")]
+    d = [b - a for a, b in zip(p0, p1)]
+    L = math.sqrt(sum(x * x for x in d))
+    worst = 0.0
+    for r in seg:
+        p = [float(r[k]) for k in ("tcp_x_m", "tcp_y_m", "tcp_z_m")]
+        v = [b - a for a, b in zip(p0, p)]
+        if L > 1e-9:
+            along = sum(a * b for a, b in zip(v, d)) / L
+            off = [vi - along * di / L for vi, di in zip(v, d)]
+        else:
+            off = v
+        worst = max(worst, math.sqrt(sum(x * x for x in off)))
+    return worst * 1e3
+
+
+def main():
+    if len(sys.argv) < 4:
+        print(__doc__)
+        return 2
+    rows = load(sys.argv[1])
+    acks = load_acks(sys.argv[2])
+    out = Path(sys.argv[3])
+    out.mkdir(parents=True, exist_ok=True)
+    t = [float(r["time_s"]) for r in rows]
+
+    # moves: from CMD-DONE to TSK-DONE of each waited command
+    moves = []
+    done = {a["seq"]: a for a in acks if a["kind"] == "TSK-DONE"}
+    for a in acks:
+        if a["kind"] == "CMD-DONE" and a["cmd"] in ("PTP", "LIN") and a["seq"] in done:
+            t0, t1 = a["t"], done[a["seq"]]["t"]
+            m = {"seq": a["seq"], "cmd": a["cmd"], "start_s": t0, "duration_s": round(t1 - t0, 3)}
+            if a["cmd"] == "LIN":
+                m["max_line_deviation_mm"] = round(line_deviation(rows, t0, t1), 4)
+            moves.append(m)
+    fails = [a for a in acks if a["kind"] == "CMD-FAIL"]
+    faults = sorted({r["faults"] for r in rows if int(r["faults"], 16) != 0})
+    lin_dev = max([m.get("max_line_deviation_mm", 0.0) for m in moves] or [0.0])
+    summary = {
+        "simulated_time_s": round(t[-1], 3) if t else 0.0,
+        "cycles": len(rows),
+        "final_state": STATES[int(rows[-1]["state"])] if rows else "?",
+        "moves": moves,
+        "largest_lin_deviation_mm": lin_dev,
+        "refused_commands": [{"seq": a["seq"], "cmd": a["cmd"], "why": a["rest"]} for a in fails],
+        "faults": faults or "none",
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+
+    # plots
+    fig, ax = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
+    for j in range(6):
+        ax[0].plot(t, [math.degrees(float(r[f"q{j+1}_rad"])) for r in rows], label=f"q{j+1}")
+        ax[1].plot(t, [math.degrees(float(r[f"qd{j+1}_rad_s"])) for r in rows], label=f"qd{j+1}")
+    ax[0].set_ylabel("joint angle [deg]")
+    ax[1].set_ylabel("joint velocity [deg/s]")
+    ax[1].set_xlabel("time [s]")
+    ax[0].legend(ncol=6, fontsize=8)
+    ax[0].set_title("Joints (S1, S2, E1, W1, W2, W3)")
+    fig.tight_layout()
+    fig.savefig(out / "joints.png", dpi=100)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(10, 4))
+    for k, name in (("tcp_x_m", "x"), ("tcp_y_m", "y"), ("tcp_z_m", "z")):
+        ax.plot(t, [float(r[k]) * 1e3 for r in rows], label=name)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("TCP position [mm]")
+    ax.set_title("TCP in the base frame")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out / "tcp.png", dpi=100)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(6, 6))
+    ax.plot([float(r["tcp_x_m"]) * 1e3 for r in rows], [float(r["tcp_y_m"]) * 1e3 for r in rows])
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_title("TCP path, seen from above")
+    ax.axis("equal")
+    fig.tight_layout()
+    fig.savefig(out / "tcp_xy.png", dpi=100)
+    plt.close(fig)
+
+    # report
+    lines = ["# modicas demo report", "",
+             f"Simulated time {summary['simulated_time_s']} s, {len(rows)} cycles, final state "
+             f"{summary['final_state']}, faults: {summary['faults']}.", "",
+             "| seq | command | start [s] | duration [s] | largest deviation from the line [mm] |",
+             "|---|---|---|---|---|"]
+    for m in moves:
+        lines.append(f"| {m['seq']} | {m['cmd']} | {m['start_s']:.3f} | {m['duration_s']:.3f} | "
+                     f"{m.get('max_line_deviation_mm', '-')} |")
+    lines += ["", "![arm](arm.png)", "", "![joints](joints.png)", "", "![tcp](tcp.png)", "",
+              "![tcp_xy](tcp_xy.png)", ""]
+    if fails:
+        lines += ["Refused commands:", ""] + [f"- seq {a['seq']} {a['cmd']}: {a['rest']}" for a in fails]
+    (out / "report.md").write_text("\n".join(lines) + "\n")
+
+    print()
+    print(f"{'seq':>4} {'command':<8} {'start [s]':>10} {'duration [s]':>13} {'line dev. [mm]':>15}")
+    for m in moves:
+        dev = m.get("max_line_deviation_mm", "-")
+        print(f"{m['seq']:>4} {m['cmd']:<8} {m['start_s']:>10.3f} {m['duration_s']:>13.3f} {dev!s:>15}")
+    print()
+    print(f"summary: {summary['simulated_time_s']} s simulated, {len(moves)} moves, "
+          f"largest LIN deviation {lin_dev:.3f} mm, refused: {len(fails)}, faults: {summary['faults']}, "
+          f"final state {summary['final_state']}")
+    return 0 if summary["final_state"] == "EXIT" and not faults and not fails else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
