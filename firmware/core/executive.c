@@ -190,6 +190,8 @@ static int run_sim(modicas_runtime *rt, cpm *parser, const scenario *sc,
             hist_add(st->compute_hist, c);
             if (c > st->compute_max)
                 st->compute_max = c;
+            /* in sim time there is no lateness, and overruns do not apply */
+            runtime_note_timing(rt, 0.0, c, 0);
         }
         st->cycles++;
         drain(rt, &f, opt);
@@ -289,7 +291,7 @@ static void *rt_thread(void *arg)
         int overran = late + compute > rt->dt;
         if (overran)
             c->st->overruns++;
-        runtime_note_overrun(rt, overran);
+        runtime_note_timing(rt, late, compute, overran);
         c->st->cycles++;
         ts_add_ns(&next, period_ns);
         /* After a long stall, do not try to catch up with a burst of

@@ -387,9 +387,15 @@ static void do_get(modicas_runtime *rt, const command *c)
             d[n++] = rt->fts.wrench_tcp[i];
         break;
     case VAR_TIMING:
+        /* tick, time [s], overruns, last and max lateness [s], last and max
+         * compute time [s] */
         d[n++] = (double)rt->tick;
         d[n++] = rt->t;
-        d[n++] = rt->overruns_in_row;
+        d[n++] = (double)rt->overruns;
+        d[n++] = rt->late_last;
+        d[n++] = rt->late_max;
+        d[n++] = rt->compute_last;
+        d[n++] = rt->compute_max;
         break;
     default:
         post_ack(rt, ACK_CMD_FAIL, c, ERR_BAD_ARGUMENT, "GET: unknown variable");
@@ -765,8 +771,16 @@ int runtime_cycle(modicas_runtime *rt)
     return 1;
 }
 
-void runtime_note_overrun(modicas_runtime *rt, int overran)
+void runtime_note_timing(modicas_runtime *rt, double late, double compute, int overran)
 {
+    rt->late_last = late;
+    rt->compute_last = compute;
+    if (late > rt->late_max)
+        rt->late_max = late;
+    if (compute > rt->compute_max)
+        rt->compute_max = compute;
+    if (overran)
+        rt->overruns++;
     if (!overran) {
         rt->overruns_in_row = 0;
         return;

@@ -139,6 +139,9 @@ typedef struct {
     uint32_t last_seq;
     uint32_t last_safety;
     uint32_t overruns_in_row;
+    uint64_t overruns;              /* all overruns */
+    double late_last, late_max;     /* wake-up lateness [s] */
+    double compute_last, compute_max; /* compute time of a cycle [s] */
     uint32_t read_failures;         /* consecutive failed robot reads */
 
     /* hand-over queues and their storage */
@@ -160,8 +163,10 @@ int runtime_open(modicas_runtime *rt, const modicas_config *cfg, char *err, size
  * Returns 1 while the runtime goes on, 0 once it has reached EXIT. */
 int runtime_cycle(modicas_runtime *rt);
 
-/* Called by the executive after a cycle that overran its period. */
-void runtime_note_overrun(modicas_runtime *rt, int overran);
+/* Called by the executive after every cycle with its wake-up lateness and
+ * compute time [s] (0 where not measured) and whether it overran its
+ * period; counted for GET timing and the overrun fault. */
+void runtime_note_timing(modicas_runtime *rt, double late, double compute, int overran);
 
 /* Closes the HAL (servos off, brakes applied). Safe to call twice. */
 void runtime_close(modicas_runtime *rt);
