@@ -11,6 +11,7 @@
 #include "control/jvel.h"
 #include "control/lin.h"
 #include "control/ptp.h"
+#include "vf/gvf.h"
 #include "core/runtime.h"
 #include "core/runtime_params.h"
 
@@ -45,6 +46,8 @@ static cmd_error from_ctl(int rc)
     case CTL_E_WORKSPACE: return ERR_WORKSPACE;
     case CTL_E_PATH_LIMIT:
     case CTL_E_UNREACHABLE: return ERR_UNREACHABLE;
+    case CTL_E_NOT_ROTATION:
+    case CTL_E_INVAL: return ERR_BAD_ARGUMENT;
     default: return ERR_BAD_ARGUMENT;
     }
 }
@@ -107,7 +110,13 @@ cmd_error cpm_handle(cpm *c, const command *cmd, ack *fail)
         rc = lin_check(&c->p, &js, &target, &lc, why, sizeof(why));
         break;
     }
-    case CMD_GVF:
+    case CMD_GVF: {
+        gvf_params gp;
+        gvf_params_default(&gp);
+        int detail = 0;
+        rc = gvf_check(&c->p, &gp, &cmd->u.gvf, &js, &detail, why, sizeof(why));
+        break;
+    }
     case CMD_TRK:
         return refuse(c, cmd, fail, ERR_NOT_AVAILABLE, "not available in this build");
     case CMD_SET:

@@ -39,6 +39,16 @@ void tcl_rob_init(tcl_rob *r, const ctl_params *p, double hold_kp, const double 
     safety_init(&r->safety, NULL);
     ptp_init(&r->ptp, &r->p);
     lin_init(&r->lin);
+    gvf_params_default(&r->gp);
+    gvf_init(&r->gvf);
+}
+
+void tcl_rob_set_guidance_input(tcl_rob *r, const double wrench_base[6], unsigned switches,
+                                int valid)
+{
+    memcpy(r->wrench, wrench_base, sizeof(r->wrench));
+    r->switches = switches;
+    r->wrench_valid = (uint8_t)(valid != 0);
 }
 
 void tcl_rob_off(tcl_rob *r)
@@ -157,6 +167,13 @@ static void start_pending(tcl_rob *r, const ctl_joint_state *js, double t, int i
             lin_start(&r->lin, &r->p, js, &lc);
         break;
     }
+    case CMD_GVF: {
+        /* A fixture switch in place keeps the motion smooth (2.2.2, gvf.h). */
+        int rc = in_place ? gvf_set(&r->gvf, &r->p, &r->gp, js, &c->u.gvf, tc)
+                          : gvf_start(&r->gvf, &r->p, &r->gp, js, &c->u.gvf);
+        r->gvf_error = rc;
+        break;
+    }
     default:
         break;
     }
@@ -169,7 +186,6 @@ static void start_pending(tcl_rob *r, const ctl_joint_state *js, double t, int i
 uint32_t tcl_rob_exec(tcl_rob *r, const ctl_joint_state *js, const pa10_fk *fk,
                       double t, double qd_out[6], uint32_t *done_seq, uint8_t *done_kind)
 {
-    (void)fk;
     double qd[6] = { 0 };
     int done = 0;
     *done_seq = 0;
@@ -210,6 +226,54 @@ uint32_t tcl_rob_exec(tcl_rob *r, const ctl_joint_state *js, const pa10_fk *fk,
     case ROB_LIN:
         lin_step(&r->lin, &r->p, js, t - r->t_start, qd, &done);
         break;
+    case ROB_GVF: {
+        /* Guidance moves the arm only with a valid wrench; a sensor that
+         * tares or failed holds the arm (its fault is raised by HPL-FTS). */
+        static const double zero[6] = { 0 };
+        int rc = gvf_step(&r->gvf, &r->p, &r->gp, js, fk, r->wrench_valid ? r->wrench : zero,
+                          r->wrench_valid ? r->switches : 0u, t - r->t_start, qd, &r->ginfo);
+        if (rc != CTL_OK) {
+            /* non-finite wrench or state, inverse refused: end guidance
+             * into hold, the cause kept for the runtime */
+            r->gvf_error = rc;
+            memset(qd, 0, sizeof(qd));
+            tcl_rob_ramp(r);
+        } else if (r->ginfo.flags & (GVF_I_HOLD | GVF_I_OVERLOAD)) {
+            /* Let go (or overload): first brake all joints together (the
+             * velocity keeps its direction, so the TCP stays on the fixture
+             * to first order, instead of each joint stopping at its own
+             * rate), then hold the joints where the arm stopped. A zero set
+             * point alone would let the drives' integrators unwind the
+             * hand's last push into a drift (plant.md). */
+            if (!r->gvf_holding) {
+                if (safety_ramp_to_zero(&r->p, r->qd_prev, qd)) {
+                    memcpy(r->hold_q, js->q, sizeof(r->hold_q));
+                    r->gvf_holding = 1;
+                }
+            }
+            if (r->gvf_holding)
+                for (int i = 0; i < 6; i++)
+                    qd[i] = r->hold_kp * (r->hold_q[i] - js->q[i]);
+        } else {
+            r->gvf_holding = 0;
+            /* The admittance law has no inertia: a push can ask for a step
+             * in velocity. Limit the change of all joints by one common
+             * factor, so that the acceleration keeps its direction and the
+             * TCP stays on the fixture; the safety layer's per-joint clamp
+             * would bend the path. */
+            double k = 1.0;
+            for (int i = 0; i < 6; i++) {
+                double dq = fabs(qd[i] - r->qd_prev[i]);
+                double lim = r->p.qdd_max[i] * r->p.dt;
+                if (dq > lim && dq * k > lim)
+                    k = lim / dq;
+            }
+            if (k < 1.0)
+                for (int i = 0; i < 6; i++)
+                    qd[i] = r->qd_prev[i] + k * (qd[i] - r->qd_prev[i]);
+        }
+        break;
+    }
     case ROB_RAMP:
         if (safety_ramp_to_zero(&r->p, r->qd_prev, qd)) {
             r->stopped = 1;
@@ -234,6 +298,8 @@ uint32_t tcl_rob_exec(tcl_rob *r, const ctl_joint_state *js, const pa10_fk *fk,
     }
 
 filter:;
+    /* The cooperative TCP speed limit applies in guidance only (safety.h). */
+    safety_set_tcp_limit(&r->safety, r->sub == ROB_GVF ? r->p.v_max_coop : 0.0);
     uint32_t flags = 0;
     safety_filter(&r->safety, &r->p, js, qd, qd_out, &flags);
     memcpy(r->qd_prev, qd_out, sizeof(r->qd_prev));

@@ -39,6 +39,7 @@
 #include "control/safety.h"
 #include "core/command.h"
 #include "kin/pa10_kin.h"
+#include "vf/gvf.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -78,6 +79,15 @@ typedef struct {
     safety_state safety;
     uint32_t safety_flags;          /* of the last cycle */
     uint8_t stopped;                /* RAMP finished */
+    /* GVF (cooperative guidance) */
+    gvf_params gp;
+    gvf_state gvf;
+    gvf_info ginfo;                 /* diagnostics of the last GVF cycle */
+    double wrench[6];               /* hand wrench at the TCP, base frame (HPL-FTS) */
+    unsigned switches;              /* enabling switches */
+    uint8_t wrench_valid;
+    uint8_t gvf_holding;            /* the switches are released: joint position hold */
+    int gvf_error;                  /* ctl_error that ended guidance (0: none) */
 } tcl_rob;
 
 /* Initialization stage. */
@@ -88,6 +98,13 @@ void tcl_rob_request(tcl_rob *r, const command *c);
 /* Ramp to zero, then hold (ABORT, STOP, EXIT, faults). The active task, if
  * any, ends without TSK-DONE (its seq is returned, 0 if none). */
 uint32_t tcl_rob_ramp(tcl_rob *r);
+/* The guidance inputs of this cycle, from HPL-FTS (before tcl_rob_exec):
+ * wrench at the TCP in the base frame [N; N m], gravity compensated and
+ * filtered; the enabling switches; valid = 0 while the sensor is taring or
+ * faulty (guidance then holds). */
+void tcl_rob_set_guidance_input(tcl_rob *r, const double wrench_base[6], unsigned switches,
+                                int valid);
+
 /* Servos off: output zero, forget the controllers. */
 void tcl_rob_off(tcl_rob *r);
 int tcl_rob_stopped(const tcl_rob *r);

@@ -13,6 +13,7 @@
 #include <strings.h>
 
 #include "kin/kin_quat.h"
+#include "vf/vf_spec.h"
 
 #define DEG (M_PI / 180.0)
 #define MAX_TOK 24
@@ -147,6 +148,154 @@ static int parse_opts(tokens *t, int first, command *c, char *err, size_t errlen
     return 0;
 }
 
+/* ---- GVF: the fixture classes of 5.8 at this edge (mm, deg) ---------------- */
+
+static int unit3(const char *v, double out[3])
+{
+    if (num_list(v, out, 3) != 0)
+        return -1;
+    double n = sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2]);
+    if (!(n > 0.0) || !isfinite(n))
+        return -1;
+    for (int i = 0; i < 3; i++)
+        out[i] /= n; /* directions are normalised here, at the edge */
+    return 0;
+}
+
+static int parse_gvf(tokens *t, command *c, char *err, size_t errlen)
+{
+    if (t->n < 2)
+        ERR("GVF needs a class: target, axis, rotaxis, plane, square, rot2, tube, cone, spline, free");
+    const char *cls = t->tok[1];
+    /* collect the options first: the class helpers need them */
+    double l[3] = { 0, 0, 1 }, l2[3] = { 1, 0, 0 }, a[3] = { 0, 0, 1 }, a2[3] = { 1, 0, 0 };
+    double r = 0, r2 = 0, mu = 0, rv = 0, muv = 0, phi = 0, rur = 0, muur = 0;
+    double at[6] = { 0 };
+    int at_tcp = 1, have_mu = 0, have_muur = 0, have_muv = 0;
+    int frame = -1, comp = -1, ik = -1;
+    double kd = NAN, kv[2] = { NAN, NAN }, thr[2] = { NAN, NAN }, cu[6], cv[6];
+    int have_cu = 0, have_cv = 0;
+    double pts[VF_SPLINE_MAX_PTS][3];
+    int npts = 0;
+    for (int i = 2; i < t->n; i++) {
+        char *tok = t->tok[i];
+        if (strcasecmp(tok, "wait") == 0) {
+            c->wait = 1;
+            continue;
+        }
+        char *eq = strchr(tok, '=');
+        if (!eq)
+            ERR("GVF: unexpected argument '%s'", tok);
+        *eq = '\0';
+        const char *k = tok, *v = eq + 1;
+        double x;
+        if (strcasecmp(k, "at") == 0) {
+            if (strcasecmp(v, "tcp") == 0) {
+                at_tcp = 1;
+            } else if (num_list(v, at, 6) == 0) {
+                at_tcp = 0;
+            } else {
+                ERR("GVF at: expected tcp or X,Y,Z,ROLL,PITCH,YAW [mm, deg]");
+            }
+        } else if (strcasecmp(k, "l") == 0) {
+            if (unit3(v, l) != 0) ERR("GVF l: expected a non-zero direction X,Y,Z");
+        } else if (strcasecmp(k, "l2") == 0) {
+            if (unit3(v, l2) != 0) ERR("GVF l2: expected a non-zero direction X,Y,Z");
+        } else if (strcasecmp(k, "a") == 0) {
+            if (unit3(v, a) != 0) ERR("GVF a: expected a non-zero axis X,Y,Z");
+        } else if (strcasecmp(k, "a2") == 0) {
+            if (unit3(v, a2) != 0) ERR("GVF a2: expected a non-zero axis X,Y,Z");
+        } else if (strcasecmp(k, "pts") == 0) {
+            char buf[1024];
+            snprintf(buf, sizeof(buf), "%s", v);
+            char *save = NULL;
+            for (char *p = strtok_r(buf, ";", &save); p; p = strtok_r(NULL, ";", &save)) {
+                if (npts >= VF_SPLINE_MAX_PTS)
+                    ERR("GVF pts: at most %d points", VF_SPLINE_MAX_PTS);
+                if (num_list(p, pts[npts], 3) != 0)
+                    ERR("GVF pts: expected X,Y,Z;X,Y,Z;... [mm]");
+                for (int j = 0; j < 3; j++)
+                    pts[npts][j] *= 1e-3;
+                npts++;
+            }
+        } else if (strcasecmp(k, "frame") == 0) {
+            if (strcasecmp(v, "base") == 0) frame = VF_FRAME_BASE;
+            else if (strcasecmp(v, "target") == 0) frame = VF_FRAME_TARGET;
+            else if (strcasecmp(v, "tcp") == 0) frame = VF_FRAME_TCP;
+            else ERR("GVF frame: expected base, target or tcp");
+        } else if (strcasecmp(k, "comp") == 0) {
+            if (strcasecmp(v, "none") == 0) comp = VF_COMP_NONE;
+            else if (strcasecmp(v, "manual") == 0) comp = VF_COMP_MANUAL;
+            else if (strcasecmp(v, "auto") == 0) comp = VF_COMP_AUTO;
+            else ERR("GVF comp: expected none, manual or auto");
+        } else if (strcasecmp(k, "ik") == 0) {
+            if (strcasecmp(v, "auto") == 0) ik = VF_IK_AUTO;
+            else if (strcasecmp(v, "dls") == 0) ik = VF_IK_DLS;
+            else if (strcasecmp(v, "adjoint") == 0) ik = VF_IK_ADJOINT;
+            else ERR("GVF ik: expected auto, dls or adjoint");
+        } else if (strcasecmp(k, "kv") == 0) {
+            if (num_list(v, kv, 2) != 0) ERR("GVF kv: expected POS,ORI [1/s]");
+        } else if (strcasecmp(k, "thr") == 0) {
+            if (num_list(v, thr, 2) != 0) ERR("GVF thr: expected MM,DEG");
+            thr[0] *= 1e-3;
+            thr[1] *= DEG;
+        } else if (strcasecmp(k, "cu") == 0) {
+            if (num_list6(v, cu) != 0) ERR("GVF cu: expected one value or six");
+            have_cu = 1;
+        } else if (strcasecmp(k, "cv") == 0) {
+            if (num_list6(v, cv) != 0) ERR("GVF cv: expected one value or six");
+            have_cv = 1;
+        } else if (num(v, &x) != 0) {
+            ERR("GVF %s: '%s' is not a number", k, v);
+        } else if (strcasecmp(k, "r") == 0) r = x * 1e-3;
+        else if (strcasecmp(k, "r2") == 0) r2 = x * 1e-3;
+        else if (strcasecmp(k, "mu") == 0) { mu = x * 1e-3; have_mu = 1; }
+        else if (strcasecmp(k, "rv") == 0) rv = x * 1e-3;
+        else if (strcasecmp(k, "muv") == 0) { muv = x * 1e-3; have_muv = 1; }
+        else if (strcasecmp(k, "phi") == 0) phi = x * DEG;
+        else if (strcasecmp(k, "rur") == 0) rur = x * DEG;
+        else if (strcasecmp(k, "muur") == 0) { muur = x * DEG; have_muur = 1; }
+        else if (strcasecmp(k, "kd") == 0) kd = x;
+        else ERR("GVF: unknown option '%s'", k);
+    }
+    /* transition widths default to a fifth of their boundary */
+    if (!have_mu) mu = 0.2 * r;
+    if (!have_muur) muur = 0.2 * rur;
+    if (!have_muv) muv = 0.2 * rv;
+    kin_pose T;
+    kin_pose_from_xyz_rpy(at[0] * 1e-3, at[1] * 1e-3, at[2] * 1e-3, at[3] * DEG, at[4] * DEG,
+                          at[5] * DEG, &T);
+    vf_spec *s = &c->u.gvf;
+    vf_spec_default(s);
+    if (strcasecmp(cls, "target") == 0) vf_spec_target(s, &T);
+    else if (strcasecmp(cls, "axis") == 0) vf_spec_axis(s, &T, l, r, mu);
+    else if (strcasecmp(cls, "rotaxis") == 0) vf_spec_rot_axis(s, &T, a, rur, muur);
+    else if (strcasecmp(cls, "plane") == 0) vf_spec_plane_circle(s, &T, l, l2, r, mu);
+    else if (strcasecmp(cls, "square") == 0) vf_spec_plane_square(s, &T, l, l2, r, r2, mu);
+    else if (strcasecmp(cls, "rot2") == 0) vf_spec_rot_two_axes(s, &T, a, a2, rur, muur);
+    else if (strcasecmp(cls, "tube") == 0) vf_spec_tube(s, &T, l, rv, muv, r, mu);
+    else if (strcasecmp(cls, "cone") == 0) vf_spec_cone(s, &T, l, phi, muv);
+    else if (strcasecmp(cls, "spline") == 0) {
+        if (npts < 2)
+            ERR("GVF spline: needs pts= with at least 2 points");
+        vf_spec_spline(s, &T.R, (const double(*)[3])pts, npts, mu);
+        at_tcp = 0; /* the curve is the reference; its orientation comes from at= */
+    } else if (strcasecmp(cls, "free") == 0) vf_spec_free(s);
+    else ERR("GVF: unknown class '%s'", cls);
+    if (at_tcp)
+        s->flags |= VF_F_TARGET_AT_TCP;
+    if (frame >= 0) s->frame = (uint8_t)frame;
+    if (comp >= 0) s->comp = (uint8_t)comp;
+    if (ik >= 0) s->ik = (uint8_t)ik;
+    if (!isnan(kd)) s->k_d = kd;
+    if (!isnan(kv[0])) { s->k_v[0] = kv[0]; s->k_v[1] = kv[1]; }
+    if (!isnan(thr[0])) { s->e_thr[0] = thr[0]; s->e_thr[1] = thr[1]; }
+    if (have_cu) memcpy(s->c_u, cu, sizeof(cu));
+    if (have_cv) memcpy(s->c_v, cv, sizeof(cv));
+    c->instance = s->trans;
+    return 0;
+}
+
 static int parse_cmd_tokens(tokens *t, command *c, char *err, size_t errlen)
 {
     memset(c, 0, sizeof(*c));
@@ -278,7 +427,7 @@ static int parse_cmd_tokens(tokens *t, command *c, char *err, size_t errlen)
         c->instance = c->u.set.var;
     } else if (strcasecmp(name, "GVF") == 0) {
         c->kind = CMD_GVF;
-        next = t->n; /* the fixtures arrive with their own issue */
+        return parse_gvf(t, c, err, errlen);
     } else if (strcasecmp(name, "TRK") == 0) {
         c->kind = CMD_TRK;
         next = t->n;

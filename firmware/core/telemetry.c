@@ -16,7 +16,8 @@ void telemetry_csv_header(FILE *f)
     for (int i = 1; i <= 6; i++) fprintf(f, ",qref%d_rad", i);
     fputs(",tcpref_x_m,tcpref_y_m,tcpref_z_m", f);
     fputs(",tcp_x_m,tcp_y_m,tcp_z_m,tcp_qw,tcp_qx,tcp_qy,tcp_qz", f);
-    fputs(",fx_n,fy_n,fz_n,tx_nm,ty_nm,tz_nm,faults,safety,drive_bits,last_seq\n", f);
+    fputs(",fx_n,fy_n,fz_n,tx_nm,ty_nm,tz_nm,faults,safety,drive_bits,last_seq", f);
+    fputs(",vf_e_pos_m,vf_e_ori_rad,gvf_flags,gvf_comp,switches\n", f);
 }
 
 void telemetry_csv_row(FILE *f, const telemetry_sample *s)
@@ -31,5 +32,7 @@ void telemetry_csv_row(FILE *f, const telemetry_sample *s)
     for (int i = 0; i < 3; i++) fprintf(f, ",%.17g", s->tcp_p[i]);
     for (int i = 0; i < 4; i++) fprintf(f, ",%.17g", s->tcp_q[i]);
     for (int i = 0; i < 6; i++) fprintf(f, ",%.17g", s->wrench[i]);
-    fprintf(f, ",0x%08x,0x%08x,0x%08x,%u\n", s->faults, s->safety, s->drive_bits, s->last_seq);
+    fprintf(f, ",0x%08x,0x%08x,0x%08x,%u", s->faults, s->safety, s->drive_bits, s->last_seq);
+    fprintf(f, ",%.17g,%.17g,0x%08x,%u,%u\n", s->vf_e_pos, s->vf_e_ori, s->gvf_flags,
+            s->gvf_comp, s->switches);
 }

@@ -36,6 +36,12 @@ typedef struct {
     uint32_t safety;             /* safety flags of this cycle */
     uint32_t drive_bits;         /* OR of the drives' status bits */
     uint32_t last_seq;           /* last command taken */
+    /* guidance (GVF) diagnostics, 0 outside GVF */
+    double vf_e_pos;             /* |e_Vp| (5.31) [m] */
+    double vf_e_ori;             /* |e_Vr| (5.31) [rad] */
+    uint32_t gvf_flags;          /* gvf_info_flags */
+    uint8_t gvf_comp;            /* active compensation: position | orientation << 4 */
+    uint8_t switches;            /* the handle's enabling switches */
 } telemetry_sample;
 
 void telemetry_csv_header(FILE *f);

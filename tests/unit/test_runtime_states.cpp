@@ -18,7 +18,7 @@ const std::map<cmd_kind, std::string> kLine = {
     {CMD_CVEL, "CVEL 0 0 0 0 0 0"},
     {CMD_EXIT, "EXIT"},
     {CMD_GET, "GET joints"},
-    {CMD_GVF, "GVF"},
+    {CMD_GVF, "GVF axis l=0,1,0"},
     {CMD_INIT, "INIT"},
     {CMD_JVEL, "JVEL 0 0 0 0 0 0"},
     {CMD_LIN, "LIN 0 600 500 0 0 0"},
@@ -194,10 +194,10 @@ TEST(RuntimeStates, OnlyTheInitHostMayCommand) {
   EXPECT_EQ(stateAt(r, 15), SYS_RUNNING);
 }
 
-TEST(RuntimeStates, MotionNeedsReleasedBrakesAndGvfTrkAreNotAvailable) {
-  RunResult r = runScenario("ideal", "@0 INIT\n@1 START\n@5 PTP 0 30 90 0 60 0\n@6 GVF\n@7 TRK\n@20 EXIT\n");
+TEST(RuntimeStates, MotionNeedsReleasedBrakesAndTrkIsNotAvailable) {
+  RunResult r = runScenario("ideal", "@0 INIT\n@1 START\n@5 PTP 0 30 90 0 60 0\n@6 GVF axis l=0,1,0\n@7 TRK\n@20 EXIT\n");
   EXPECT_TRUE(r.has(3, ACK_CMD_FAIL, ERR_BRAKES));
-  EXPECT_TRUE(r.has(4, ACK_CMD_FAIL, ERR_NOT_AVAILABLE));
+  EXPECT_TRUE(r.has(4, ACK_CMD_FAIL, ERR_BRAKES));
   EXPECT_TRUE(r.has(5, ACK_CMD_FAIL, ERR_NOT_AVAILABLE));
 }
 
