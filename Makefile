@@ -76,7 +76,7 @@ BENCH_KIN_SRC := bench/bench_kin.cpp
 BENCH_KIN_OBJ := $(BENCH_KIN_SRC:%.cpp=$(OBJ)/%.o)
 
 PROGRAMS := $(BIN)/modicasd $(BIN)/unit_tests $(BIN)/modicas-kin $(BIN)/bench_kin \
-            $(BIN)/bench_runtime
+            $(BIN)/bench_runtime $(BIN)/bench_gvf
 
 # ---- top-level targets -------------------------------------------------------
 .PHONY: all test unit asan tooltests bench bench-run demo clean deps
@@ -113,10 +113,11 @@ tooltests: $(BIN)/modicas-kin $(BIN)/modicasd
 bench: deps
 	@$(MAKE) --no-print-directory bench-run
 
-bench-run: $(BIN)/bench_kin $(BIN)/bench_runtime $(BENCH_STEPS)
+bench-run: $(BIN)/bench_kin $(BIN)/bench_runtime $(BIN)/bench_gvf $(BENCH_STEPS)
 	@mkdir -p $(BUILD)/bench
 	$(BIN)/bench_kin --out $(BUILD)/bench/kin.json
 	$(BIN)/bench_runtime --out $(BUILD)/bench/runtime.json
+	$(BIN)/bench_gvf --out $(BUILD)/bench/gvf.json
 
 demo: deps
 	@$(MAKE) --no-print-directory all
@@ -174,6 +175,10 @@ $(BIN)/modicas-kin: $(KINTOOL_OBJ) $(KIN_LIB)
 	$(CXX) $(CXXFLAGS) -o $@ $(KINTOOL_OBJ) $(KIN_LIB) $(LDLIBS_C)
 
 $(BIN)/bench_runtime: $(OBJ)/bench/bench_runtime.o $(ALL_LIBS)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -o $@ $< $(call LINK_ALL,$(ALL_LIBS))
+
+$(BIN)/bench_gvf: $(OBJ)/bench/bench_gvf.o $(ALL_LIBS)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -o $@ $< $(call LINK_ALL,$(ALL_LIBS))
 
