@@ -9,6 +9,7 @@
  *   1  the run ended otherwise (a fault, the time limit, a signal)
  *   2  usage or configuration error (message names the file, line and key)
  *   3  the HAL instance could not be opened
+ *   4  the DDS transport could not be opened (--dds)
  */
 #include <getopt.h>
 #include <inttypes.h>
@@ -16,6 +17,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "comm/comm_dds.h"
 #include "comm/cpm.h"
 #include "core/config.h"
 #include "core/executive.h"
@@ -49,11 +51,19 @@ static void usage(FILE *out)
             "  --snapshot FILE.png   render the plant at the end (mujoco)\n"
             "  --stats-json FILE     timing statistics of the run\n"
             "  --can IFACE           CAN interface for --hal pa10_can\n"
+            "  --dds, --no-dds       commands, acks and telemetry over Cyclone DDS\n"
+            "                        (docs/protocol.md); default: on without --scenario,\n"
+            "                        off with one (--domain turns it on)\n"
+            "  --domain N            DDS domain id (default 0)\n"
+            "  --partition NAME      DDS partition (default modicas)\n"
+            "  --host-lease S        liveliness lease a host must offer [s] (default 0.5);\n"
+            "                        the owner lost in RUNNING is a fault (ramp, stop)\n"
             "  -v, --verbose         acknowledgements to stderr\n"
             "  -h, --help            this text\n"
             "\n"
             "Exit codes: 0 reached EXIT without a fault; 1 ended otherwise (fault,\n"
-            "time limit, signal); 2 usage or configuration error; 3 HAL open failed.\n");
+            "time limit, signal); 2 usage or configuration error; 3 HAL open failed;\n"
+            "4 DDS could not be opened.\n");
 }
 
 static void write_stats(const char *path, const exec_stats *st, const modicas_runtime *rt)
@@ -98,6 +108,11 @@ int main(int argc, char **argv)
         { "snapshot", required_argument, 0, 'S' },
         { "stats-json", required_argument, 0, 'j' },
         { "can", required_argument, 0, 'n' },
+        { "dds", no_argument, 0, 'D' },
+        { "no-dds", no_argument, 0, 'X' },
+        { "domain", required_argument, 0, 'd' },
+        { "partition", required_argument, 0, 'P' },
+        { "host-lease", required_argument, 0, 'L' },
         { "verbose", no_argument, 0, 'v' },
         { "help", no_argument, 0, 'h' },
         { 0, 0, 0, 0 },
@@ -106,6 +121,9 @@ int main(int argc, char **argv)
     const char *tel = NULL, *acklog = NULL, *snapshot = NULL, *stats = NULL, *can = NULL;
     double pace = -1, rate = -1, max_time = -1;
     int verbose = 0;
+    int dds = -1; /* -1: the default (on without a scenario) */
+    double domain = -1, host_lease = -1;
+    const char *partition = NULL;
     int o, idx = -1;
     while ((idx = -1, o = getopt_long(argc, argv, "vh", opts, &idx)) != -1) {
         char *end = NULL;
@@ -122,6 +140,11 @@ int main(int argc, char **argv)
         case 'S': snapshot = optarg; break;
         case 'j': stats = optarg; break;
         case 'n': can = optarg; break;
+        case 'D': dds = 1; break;
+        case 'X': dds = 0; break;
+        case 'd': domain = strtod(optarg, &end); if (dds < 0) dds = 1; break;
+        case 'P': partition = optarg; break;
+        case 'L': host_lease = strtod(optarg, &end); break;
         case 'v': verbose = 1; break;
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return 2;
@@ -182,6 +205,34 @@ int main(int argc, char **argv)
         return 2;
     }
 
+    /* DDS (docs/protocol.md): on by default when no scenario drives the run. */
+    if (dds < 0)
+        dds = scen_path == NULL;
+    comm_dds_options co;
+    comm_dds_options_default(&co);
+    co.verbose = verbose;
+    if (domain >= 0) {
+        if (domain > 230 || domain != (double)(uint32_t)domain) {
+            fprintf(stderr, "modicasd: --domain: %g is not an integer in [0, 230]\n", domain);
+            return 2;
+        }
+        co.domain = (uint32_t)domain;
+    }
+    if (host_lease >= 0) {
+        if (!(host_lease >= 0.01 && host_lease <= 60.0)) {
+            fprintf(stderr, "modicasd: --host-lease: %g s is outside [0.01, 60]\n", host_lease);
+            return 2;
+        }
+        co.host_lease = host_lease;
+    }
+    if (partition) {
+        if (strlen(partition) >= sizeof(co.partition)) {
+            fprintf(stderr, "modicasd: --partition: name too long\n");
+            return 2;
+        }
+        strcpy(co.partition, partition);
+    }
+
     scen.n = 0;
     if (scen_path && scenario_load(&scen, scen_path, err, sizeof(err)) != 0) {
         fprintf(stderr, "modicasd: %s\n", err);
@@ -217,8 +268,28 @@ int main(int argc, char **argv)
     }
     exec_options eo = { tf, af, verbose, cfg.pace, cfg.max_time, snapshot, stats != NULL,
                         NULL, NULL, NULL, NULL, NULL };
+    static comm_dds comm; /* large (its routing table): static, not on the stack */
+    if (dds) {
+        if (comm_dds_open(&comm, &co, &runtime, err, sizeof(err)) != 0) {
+            fprintf(stderr, "modicasd: %s\n", err);
+            comm_dds_close(&comm);
+            runtime_close(&runtime);
+            return 4;
+        }
+        eo.on_ack = comm_dds_on_ack;
+        eo.on_sample = comm_dds_on_sample;
+        eo.user = &comm;
+        eo.poll = comm_dds_poll;
+        eo.poll_user = &comm;
+        if (cfg.max_time <= 0)
+            eo.max_time = 1e9; /* a host drives the run: until EXIT or a signal */
+        if (cfg.clock == CLOCK_MODE_SIM && cfg.pace <= 0)
+            fprintf(stderr, "modicasd: note: --clock sim without --pace: simulated time runs as "
+                            "fast as the CPU, whatever a DDS host does\n");
+    }
     static exec_stats st;
     int rc = executive_run(&runtime, &parser, &scen, &eo, &st);
+    comm_dds_close(&comm);
     if (tf)
         fclose(tf);
     if (af && af != stdout)

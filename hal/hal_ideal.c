@@ -8,9 +8,16 @@
  * brake released, and the drive watchdog stops and brakes after
  * HAL_WATCHDOG_CYCLES control periods without a command.
  *
- * The force/torque sensor reports the hand's wrench (HAL_HAND_WRENCH only),
- * expressed in the flange frame (raw = wrench [N, N m], calibration
- * identity), so that guidance can be tested without physics. There is no
+ * The force/torque sensor reports the hand's wrench (HAL_HAND_WRENCH only)
+ * with the sign convention of both simulated sensors (docs/fts.md): raw =
+ * the wrench the tool side applies to the sensor, in the sensor frame, the
+ * moment about the sensor origin, [N, N m] (calibration identity). The tool
+ * is weightless here, so raw is the hand's wrench moved from the TCP to the
+ * sensor. The geometry is the MuJoCo model's default tool: sensor origin
+ * 30 mm, TCP 100 mm along the flange z, axes parallel to the flange (the
+ * defaults of [fts] sensor_mm and [tool] tcp_mm), so that guidance can be
+ * tested without physics and both instances read alike. The enabling
+ * switches come with every sample (hal_hand.switch_pressed). There is no
  * navigation system: nav_read is not supported (the selector warns).
  *
  * State: one static instance (the Zephyr "data" block); nothing allocates.
@@ -23,6 +30,8 @@
 #include "kin/pa10_kin.h"
 
 static const double ideal_limit_deg[HAL_NJ] = { 177, 91, 137, 255, 165, 255 };
+/* the model's default tool (sim_hal/models/pa10_6c.xml), along the flange z [m] */
+static const double ideal_sensor_z = 0.03, ideal_tcp_z = 0.10;
 
 typedef struct {
     double q[HAL_NJ], qd[HAL_NJ];
@@ -147,18 +156,23 @@ static int ideal_fts_read(hal_instance *inst, hal_fts_sample *s)
     memset(s, 0, sizeof(*s));
     s->seq = d->fts_seq;
     s->stamp_ns = (uint64_t)llround(d->t * 1e9);
+    s->switches = d->hand.switch_pressed;
     if (d->hand.mode == HAL_HAND_WRENCH) {
-        /* base-frame wrench at the TCP -> flange frame (the sensor sits at
-         * the flange; the moment arm of the default tool is ignored here:
-         * the ideal sensor measures at the TCP) */
+        /* the base-frame hand wrench at the TCP, seen by the sensor: the
+         * moment about the sensor origin (T + r x F, r from the sensor to
+         * the TCP), both rotated into the sensor (= flange) axes */
         pa10_fk fk;
         if (pa10_fk_compute(&d->kin, d->q, &fk) != KIN_OK)
             return HAL_EIO;
+        const kin_mat3 *R = &fk.base_T_ee.R;
         kin_vec3 f = { { d->hand.wrench[0], d->hand.wrench[1], d->hand.wrench[2] } };
         kin_vec3 m = { { d->hand.wrench[3], d->hand.wrench[4], d->hand.wrench[5] } };
-        kin_vec3 fl, ml;
-        kin_m3_mul_tv(&fk.base_T_ee.R, &f, &fl);
-        kin_m3_mul_tv(&fk.base_T_ee.R, &m, &ml);
+        kin_vec3 z = { { R->m[0][2], R->m[1][2], R->m[2][2] } }, r, rxf, ms, fl, ml;
+        kin_v3_scale(&z, ideal_tcp_z - ideal_sensor_z, &r);
+        kin_v3_cross(&r, &f, &rxf);
+        kin_v3_add(&m, &rxf, &ms);
+        kin_m3_mul_tv(R, &f, &fl);
+        kin_m3_mul_tv(R, &ms, &ml);
         for (int i = 0; i < 3; i++) {
             s->raw[i] = fl.v[i];
             s->raw[i + 3] = ml.v[i];

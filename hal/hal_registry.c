@@ -12,7 +12,8 @@ hal_instance *const *hal_registry(void)
     if (!list[0]) {
         list[0] = hal_ideal_instance();
         list[1] = hal_mujoco_instance();
-        list[2] = NULL;
+        list[2] = hal_pa10_can_instance();
+        list[3] = NULL;
     }
     return list;
 }

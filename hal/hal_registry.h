@@ -19,6 +19,7 @@ hal_instance *const *hal_registry(void);
 
 hal_instance *hal_ideal_instance(void);   /* hal/hal_ideal.c */
 hal_instance *hal_mujoco_instance(void);  /* sim_hal/mujoco_plant.c */
+hal_instance *hal_pa10_can_instance(void); /* hal/pa10_can.c */
 
 #ifdef __cplusplus
 }

@@ -158,7 +158,7 @@ typedef struct {
 
     /* FT sensor */
     double fts_sigma, fts_drift;
-    double ft_true[6];          /* MuJoCo's reading of the last step */
+    double ft_true[6];          /* MuJoCo's reading of the last step (flange on tool) */
     uint64_t ft_stamp_ns;       /* the plant time that reading belongs to */
     double bias[6];
     hal_fts_sample fts;
@@ -170,7 +170,7 @@ typedef struct {
     int hand_take_R;            /* take the current TCP orientation as target */
     double hand_R[9];           /* rotational target, world, row-major */
     double tremor_dir[3];       /* unit, or 0 */
-    double hand_w[6];           /* the hand's wrench of the last step, ft_site frame */
+    double hand_w[6];           /* the hand's wrench of the last step, at the TCP, world frame */
 
     /* navigation */
     double nav_sigma;
@@ -422,15 +422,9 @@ static void hand_apply(plant_state *s)
     mju_copy3(xf, F);
     mju_add3(xf + 3, T, rxF);
 
-    /* at the sensor, in its frame, for sim_true_wrench() */
-    const double *ps = d->site_xpos + 3 * s->ft_site;
-    const double *Rs = d->site_xmat + 9 * s->ft_site;
-    double Ts[3];
-    mju_sub3(r, p, ps);
-    mju_cross(rxF, r, F);
-    mju_add3(Ts, T, rxF);
-    mju_mulMatTVec(s->hand_w, Rs, F, 3, 3);
-    mju_mulMatTVec(s->hand_w + 3, Rs, Ts, 3, 3);
+    /* for sim_true_wrench(): at the TCP, base (world) frame */
+    mju_copy3(s->hand_w, F);
+    mju_copy3(s->hand_w + 3, T);
 }
 
 /* ---- Navigation ----------------------------------------------------------------- */
@@ -483,9 +477,14 @@ static void plant_step(plant_state *s)
     s->nsteps++;
 }
 
-/* One sample per control period: MuJoCo's reading plus a bias doing a
- * random walk and white noise; torques get the force figures times
- * fts_arm (0.1 m, the lever hal.h gives for the torque noise). */
+/* One sample per control period: MuJoCo's reading with its sign turned,
+ * plus a bias doing a random walk and white noise; torques get the force
+ * figures times fts_arm (0.1 m, the lever hal.h gives for the torque
+ * noise). MuJoCo's <force>/<torque> give the wrench the flange side exerts
+ * on the tool; the sensor reports the one the tool side exerts on the
+ * sensor (docs/fts.md: the tool's weight points down, a hand's push adds
+ * +F), i.e. the opposite. The enabling switches of the hand come with the
+ * sample, wired through the sensor's electronics (hal.h). */
 static void fts_sample(plant_state *s, double dt)
 {
     const plant_config *c = &plant_cfg;
@@ -498,8 +497,9 @@ static void fts_sample(plant_state *s, double dt)
     for (int i = 0; i < 6; i++) {
         double scale = i < 3 ? 1.0 : c->fts_arm;
         s->bias[i] += scale * walk * rng_gauss(&s->rng_fts);
-        f->raw[i] = s->ft_true[i] + s->bias[i] + scale * s->fts_sigma * rng_gauss(&s->rng_fts);
+        f->raw[i] = -s->ft_true[i] + s->bias[i] + scale * s->fts_sigma * rng_gauss(&s->rng_fts);
     }
+    f->switches = s->hand.switch_pressed;
     f->status = HAL_FTS_VALID;
     if (mju_norm3(f->raw) > c->fts_f_sat || mju_norm3(f->raw + 3) > c->fts_t_sat)
         f->status |= HAL_FTS_SATURATED;

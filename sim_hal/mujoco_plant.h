@@ -29,8 +29,8 @@ hal_instance *hal_mujoco_instance(void);
 int mujoco_plant_set_patient(hal_instance *inst, const double p[3], const double q[4]);
 
 /* The enabling switches of the last hal_sim_set_hand() (hal_hand's
- * switch_pressed): stored by the plant, reported nowhere else yet.
- * HAL_OK, HAL_EINVAL, HAL_ESTATE. */
+ * switch_pressed); the FT samples carry them too (hal_fts_sample.switches,
+ * taken with each sample). HAL_OK, HAL_EINVAL, HAL_ESTATE. */
 int mujoco_plant_hand_switches(hal_instance *inst, uint8_t *pressed);
 
 #ifdef __cplusplus

@@ -40,6 +40,11 @@ const char *cmd_error_name(cmd_error e)
     case ERR_DECODE: return "DECODE";
     case ERR_HAL: return "HAL";
     case ERR_SUPERSEDED: return "SUPERSEDED";
+    case ERR_TRUNCATED: return "TRUNCATED";
+    case ERR_OVERSIZED: return "OVERSIZED";
+    case ERR_SIZE_MISMATCH: return "SIZE_MISMATCH";
+    case ERR_UNKNOWN_ID: return "UNKNOWN_ID";
+    case ERR_OUT_OF_RANGE: return "OUT_OF_RANGE";
     }
     return "?";
 }

@@ -15,6 +15,8 @@
 
 #include <stdint.h>
 
+#include "vf/vf_spec.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -37,8 +39,15 @@ typedef enum {
     CMD_STOP = 13,  /* leave the running state (to wait) */
     CMD_TRK = 14,   /* patient tracking (later issue) */
     CMD_UNLOCK = 15,/* release / apply the brakes */
-    CMD__COUNT
+    CMD__COUNT,
+    /* Not a command of Table 4.1 and never on the wire: the comm side's
+     * signal, through the same command queue, that the commanding host's
+     * DDS liveliness lease expired (firmware/comm/comm_dds.c). */
+    CMD_INTERNAL_HOST_LOST = 0x100
 } cmd_kind;
+
+/* Instances the runtime tells apart (proto/commands.def lists them all). */
+#define CMD_INST_START_CFG 1    /* START with a configuration (u.config.loops) */
 
 /* Top-level states of Fig. 4.10. */
 typedef enum {
@@ -99,7 +108,7 @@ typedef struct {
             double tool_mass;       /* [kg]; NaN: keep */
             double tool_com[3];     /* [m] in the flange frame; NaN: keep */
         } config;
-        struct { uint8_t ik; uint8_t pad[7]; double params[16]; } gvf;
+        vf_spec gvf;        /* GVF: one fixture (vf/vf_spec.h), 1192 bytes */
     } u;
 } command;
 
@@ -129,7 +138,13 @@ typedef enum {
     ERR_NOT_OWNER = 13,         /* another host did INIT */
     ERR_DECODE = 14,            /* packet malformed (size, unknown id, ...) */
     ERR_HAL = 15,               /* the hardware refused */
-    ERR_SUPERSEDED = 16         /* replaced by a newer command before done */
+    ERR_SUPERSEDED = 16,        /* replaced by a newer command before done */
+    /* Decoding of packets (docs/protocol.md, "Refusals"): */
+    ERR_TRUNCATED = 17,         /* shorter than the header or than its type definition */
+    ERR_OVERSIZED = 18,         /* longer than the largest packet or than its type definition */
+    ERR_SIZE_MISMATCH = 19,     /* the size field disagrees with the bytes received */
+    ERR_UNKNOWN_ID = 20,        /* no MDL entry has this command ID */
+    ERR_OUT_OF_RANGE = 21       /* an integer field (flag, enum, mask) outside its range */
 } cmd_error;
 
 #define ACK_MAX_DATA 12

@@ -59,6 +59,22 @@ void config_defaults(modicas_config *c)
     c->tcp[2] = 0.10; /* the model's default tool tip, 100 mm along the flange axis */
     c->tool_mass = 0.15;
     c->tool_com[2] = 0.05;
+    /* [fts]: docs/fts.md gives the reasons for each default */
+    c->fts_calib_file[0] = '\0';
+    c->fts_tool_file[0] = '\0';
+    c->fts_sensor[2] = 0.03; /* the plant's ft_site, 30 mm along the flange axis */
+    c->fts_mean_samples = 1;
+    c->fts_filter_order = 4;
+    c->fts_cutoff_hz = 4.5;
+    c->fts_tare_time = 0.2;
+    c->fts_bias_tau = 5.0;
+    c->fts_bias_gate_f = 1.0;
+    c->fts_bias_gate_t = 0.1;
+    c->fts_overload_f = 100.0;
+    c->fts_overload_t = 10.0;
+    c->fts_range_f = 500.0;
+    c->fts_range_t = 50.0;
+    c->fts_stale_time = 0.005;
     c->ik = IK_ADJOINT;
     c->cmd_timeout = 0.1;
     c->ptp_kp = 20.0;
@@ -126,6 +142,22 @@ static const key_desc keys[] = {
     { "tool", "tcp_rpy_deg", K_DOUBLE, OFF(tcp) + 3 * sizeof(double), 3, DEG, -360.0, 360.0, 0 },
     D("tool", "mass_kg", tool_mass, 1, 1.0, 0.0, 20.0),
     D("tool", "com_mm", tool_com, 3, 1e-3, -1000.0, 1000.0),
+    { "fts", "calibration_file", K_STRING, OFF(fts_calib_file), 1, 1, 0, 0, CFG_PATH_LEN },
+    { "fts", "tool_file", K_STRING, OFF(fts_tool_file), 1, 1, 0, 0, CFG_PATH_LEN },
+    D("fts", "sensor_mm", fts_sensor, 3, 1e-3, -1000.0, 1000.0),
+    { "fts", "sensor_rpy_deg", K_DOUBLE, OFF(fts_sensor) + 3 * sizeof(double), 3, DEG, -360.0, 360.0, 0 },
+    { "fts", "mean_samples", K_INT, OFF(fts_mean_samples), 1, 1, 1, 16, 0 },
+    { "fts", "filter_order", K_INT, OFF(fts_filter_order), 1, 1, 1, 4, 0 },
+    D("fts", "cutoff_hz", fts_cutoff_hz, 1, 1.0, 0.0, 200.0),
+    D("fts", "tare_s", fts_tare_time, 1, 1.0, 0.0, 10.0),
+    D("fts", "bias_tau_s", fts_bias_tau, 1, 1.0, 0.0, 3600.0),
+    D("fts", "bias_gate_n", fts_bias_gate_f, 1, 1.0, 0.01, 100.0),
+    D("fts", "bias_gate_nm", fts_bias_gate_t, 1, 1.0, 0.001, 10.0),
+    D("fts", "overload_n", fts_overload_f, 1, 1.0, 1.0, 5000.0),
+    D("fts", "overload_nm", fts_overload_t, 1, 1.0, 0.1, 500.0),
+    D("fts", "range_n", fts_range_f, 1, 1.0, 1.0, 10000.0),
+    D("fts", "range_nm", fts_range_t, 1, 1.0, 0.1, 1000.0),
+    D("fts", "stale_ms", fts_stale_time, 1, 1e-3, 0.0, 1000.0),
     { "control", "ik", K_IK, OFF(ik), 1, 1, 0, 0, 0 },
     D("control", "cmd_timeout_s", cmd_timeout, 1, 1.0, 0.001, 10.0),
     D("control", "ptp_kp", ptp_kp, 1, 1.0, 0.0, 1000.0),
@@ -308,6 +340,15 @@ int config_validate(const modicas_config *c, char *err, size_t errlen)
     double period = 1.0 / c->rate_hz;
     if (c->cmd_timeout < 2 * period) {
         snprintf(err, errlen, "[control] cmd_timeout_s must be at least two control periods (%g s)", 2 * period);
+        return -1;
+    }
+    double fts_rate = c->rate_hz / c->fts_divider;
+    if (c->fts_cutoff_hz >= 0.45 * fts_rate) {
+        snprintf(err, errlen, "[fts] cutoff_hz must be below 0.45 x the HPL-FTS rate (%g Hz)", 0.45 * fts_rate);
+        return -1;
+    }
+    if (c->fts_bias_tau > 0.0 && c->fts_bias_tau < 10.0 / fts_rate) {
+        snprintf(err, errlen, "[fts] bias_tau_s must be 0 or at least 10 HPL-FTS periods (%g s)", 10.0 / fts_rate);
         return -1;
     }
     if (c->coop_v_max > c->tcp_v_max) {

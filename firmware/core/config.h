@@ -72,6 +72,23 @@ typedef struct {
     double tool_mass;            /* [kg] */
     double tool_com[3];          /* [m] flange frame */
 
+    /* [fts] the HPL-FTS signal chain (docs/fts.md) */
+    char fts_calib_file[CFG_PATH_LEN]; /* sensor's 6x6 calibration matrix ("" = identity) */
+    char fts_tool_file[CFG_PATH_LEN];  /* per-tool calibration of calibrate-tool ("" = [tool]) */
+    double fts_sensor[6];        /* sensor frame in the flange frame: x y z [m], r p y [rad] */
+    int fts_mean_samples;        /* moving mean [samples] */
+    int fts_filter_order;        /* tremor low-pass order 1..4 */
+    double fts_cutoff_hz;        /* its cut-off [Hz] (0: off) */
+    double fts_tare_time;        /* bias measurement after START [s] */
+    double fts_bias_tau;         /* drift tracking time constant [s] (0: off) */
+    double fts_bias_gate_f;      /* [N] */
+    double fts_bias_gate_t;      /* [N m] */
+    double fts_overload_f;       /* [N] */
+    double fts_overload_t;       /* [N m] */
+    double fts_range_f;          /* [N] */
+    double fts_range_t;          /* [N m] */
+    double fts_stale_time;       /* [s] */
+
     /* [control] */
     ik_method ik;
     double cmd_timeout;          /* JVEL/CVEL set point age that ramps to zero [s] */

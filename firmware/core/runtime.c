@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "core/runtime_params.h"
+#include "fts/hpl_fts_config.h"
 
 /* Consecutive failed robot reads that make a fault fatal: one lost frame
  * is a recoverable fault (the drives hold by their watchdog), a dead
@@ -126,7 +127,7 @@ static void snapshot_publish(modicas_runtime *rt)
     memcpy(d->qd, rt->robot.qd, sizeof(d->qd));
     memcpy(d->tcp_p, rt->fk.base_T_tcp.p.v, sizeof(d->tcp_p));
     memcpy(d->tcp_R, rt->fk.base_T_tcp.R.m, sizeof(d->tcp_R));
-    memcpy(d->wrench, rt->fts.wrench_tcp, sizeof(d->wrench));
+    memcpy(d->wrench, rt->fts.out.wrench_tcp, sizeof(d->wrench));
     d->tick = rt->tick;
     d->t = rt->t;
     atomic_store_explicit(&l->seq, s + 2, memory_order_release);
@@ -244,7 +245,14 @@ int runtime_open(modicas_runtime *rt, const modicas_config *cfg, char *err, size
     }
     tcl_rob_init(&rt->rob, &cp, rt->cfg.hold_kp, rt->robot.q);
     tcl_rob_off(&rt->rob);
-    hpl_fts_init(&rt->fts);
+    hpl_fts_params fp;
+    if (hpl_fts_params_from_config(cfg, rt->dt * cfg->fts_divider, &fp, why, sizeof(why)) != 0) {
+        snprintf(err, errlen, "configuration: %s", why);
+        hal_close(rt->hal);
+        rt->state = SYS_EXIT;
+        return -1;
+    }
+    (void)hpl_fts_init(&rt->fts, &fp); /* checked by hpl_fts_params_from_config() */
     hpl_nav_init(&rt->nav);
     /* Hardware is up and the defaults are set: the initialization state is
      * done; wait for a host in the configuration state. */
@@ -274,7 +282,7 @@ static int tasks_start(modicas_runtime *rt, char *why, size_t why_len)
     /* Initialization stages, in priority order; TCL-ROB last so that it
      * starts from the freshest state. */
     if (rt->task[TASK_HPL_FTS].enabled) {
-        hpl_fts_init(&rt->fts);
+        hpl_fts_restart(&rt->fts);
         rt->task[TASK_HPL_FTS].running = 1;
     }
     if (rt->task[TASK_HPL_NAV].enabled) {
@@ -350,6 +358,7 @@ static void apply_config(modicas_runtime *rt, const command *c)
         rt->cfg.tool_mass = c->u.config.tool_mass;
     if (isfinite(c->u.config.tool_com[0]))
         memcpy(rt->cfg.tool_com, c->u.config.tool_com, sizeof(rt->cfg.tool_com));
+    (void)hpl_fts_set_tool(&rt->fts, c->u.config.tool_mass, c->u.config.tool_com); /* NaN: keep */
     if (c->u.config.loops) {
         rt->task[TASK_HPL_FTS].enabled = (c->u.config.loops >> 1) & 1u;
         rt->task[TASK_HPL_NAV].enabled = (c->u.config.loops >> 2) & 1u;
@@ -384,7 +393,7 @@ static void do_get(modicas_runtime *rt, const command *c)
         break;
     case VAR_WRENCH:
         for (int i = 0; i < 6; i++)
-            d[n++] = rt->fts.wrench_tcp[i];
+            d[n++] = rt->fts.out.wrench_tcp[i];
         break;
     case VAR_TIMING:
         /* tick, time [s], overruns, last and max lateness [s], last and max
@@ -427,6 +436,7 @@ static void do_set(modicas_runtime *rt, const command *c)
         rt->cfg.tool_mass = c->u.set.v[0];
         for (int i = 0; i < 3; i++)
             rt->cfg.tool_com[i] = c->u.set.v[1 + i];
+        (void)hpl_fts_set_tool(&rt->fts, rt->cfg.tool_mass, rt->cfg.tool_com);
         break;
     default:
         post_ack(rt, ACK_CMD_FAIL, c, ERR_BAD_ARGUMENT, "SET: unknown variable");
@@ -445,6 +455,17 @@ static int moving(const modicas_runtime *rt)
  * the state is checked again here. */
 static void take_command(modicas_runtime *rt, const command *c)
 {
+    /* Not a host's command: the comm side (firmware/comm/comm_dds.c) found
+     * that the owning host's DDS liveliness lease expired. In RUNNING that
+     * is a fault (motion ramps to zero, then WAIT with the brakes on);
+     * elsewhere nothing moves, and the owner stays, so the same host may
+     * come back. No acknowledgement of its own (raise_fault tells hosts). */
+    if (c->kind == CMD_INTERNAL_HOST_LOST) {
+        if (rt->state == SYS_RUNNING && rt->owner && c->host == rt->owner &&
+            !(rt->faults & FAULT_HOST_LOST))
+            raise_fault(rt, FAULT_HOST_LOST, "the commanding host was lost (liveliness lease)");
+        return;
+    }
     rt->last_seq = c->seq;
     if (!cmd_allowed(rt->state, c->kind)) {
         char why[96];
@@ -482,6 +503,9 @@ static void take_command(modicas_runtime *rt, const command *c)
                      "brakes released in emergency mode: UNLOCK lock before START");
             return;
         }
+        /* START with a configuration (the MDL's START_CFG): its task loops. */
+        if (c->instance == CMD_INST_START_CFG)
+            apply_config(rt, c);
         char why[96] = "";
         if (tasks_start(rt, why, sizeof(why)) != 0) {
             post_ack(rt, ACK_CMD_FAIL, c, ERR_HAL, why);
@@ -568,6 +592,7 @@ static void take_command(modicas_runtime *rt, const command *c)
     case CMD_CVEL:
     case CMD_PTP:
     case CMD_LIN:
+    case CMD_GVF:
         if (!brakes_all_released(rt)) {
             post_ack(rt, ACK_CMD_FAIL, c, ERR_BRAKES, "motion needs every brake released (UNLOCK)");
             return;
@@ -582,7 +607,6 @@ static void take_command(modicas_runtime *rt, const command *c)
         tcl_rob_request(&rt->rob, c);
         post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
         return;
-    case CMD_GVF:
     case CMD_TRK:
         post_ack(rt, ACK_CMD_FAIL, c, ERR_NOT_AVAILABLE, "not available in this build");
         return;
@@ -662,11 +686,9 @@ int runtime_cycle(modicas_runtime *rt)
             tf->cycles++;
             int f = hpl_fts_exec(&rt->fts, rt->hal, &rt->kin, &rt->fk);
             if (f != HPL_FTS_OK && !(rt->faults & FAULT_FTS)) {
-                static const char *const why[] = { "", "force/torque sensor: no new sample",
-                                                   "force/torque sensor: value not finite",
-                                                   "force/torque sensor: saturated",
-                                                   "force/torque sensor: read failed" };
-                raise_fault(rt, FAULT_FTS | FAULT_TASK, why[f > 0 && f < 5 ? f : 0]);
+                char why[112];
+                hpl_fts_describe(&rt->fts, why, sizeof(why));
+                raise_fault(rt, FAULT_FTS | FAULT_TASK, why);
             }
         }
         task_loop *tn = &rt->task[TASK_HPL_NAV];
@@ -694,6 +716,9 @@ int runtime_cycle(modicas_runtime *rt)
         memcpy(js.qd, rt->robot.qd, sizeof(js.qd));
         uint32_t done = 0;
         uint8_t done_kind = 0;
+        /* guidance inputs from HPL-FTS (held at zero when it is not valid) */
+        tcl_rob_set_guidance_input(&rt->rob, rt->fts.out.wrench_base, rt->fts.out.switches,
+                                   rt->task[TASK_HPL_FTS].running && rt->fts.out.valid);
         rt->last_safety = tcl_rob_exec(&rt->rob, &js, &rt->fk, rt->t, qd_cmd, &done, &done_kind);
         if (done) {
             command t;
@@ -753,12 +778,19 @@ int runtime_cycle(modicas_runtime *rt)
     s.tcp_q[1] = qq.x;
     s.tcp_q[2] = qq.y;
     s.tcp_q[3] = qq.z;
-    memcpy(s.wrench, rt->fts.wrench_tcp, sizeof(s.wrench));
+    memcpy(s.wrench, rt->fts.out.wrench_tcp, sizeof(s.wrench));
     s.faults = rt->faults;
     s.safety = rt->last_safety;
     for (int i = 0; i < 6; i++)
         s.drive_bits |= rt->robot.drive[i];
     s.last_seq = rt->last_seq;
+    if (rt->rob.sub == ROB_GVF) {
+        s.vf_e_pos = rt->rob.ginfo.e_pos;
+        s.vf_e_ori = rt->rob.ginfo.e_ori;
+        s.gvf_flags = rt->rob.ginfo.flags;
+        s.gvf_comp = (uint8_t)(rt->rob.ginfo.comp_pos | (rt->rob.ginfo.comp_ori << 4));
+    }
+    s.switches = rt->fts.out.switches;
     spsc_push_overwrite(&rt->tel_q, &s);
     snapshot_publish(rt);
 

@@ -139,14 +139,25 @@ struct Oracle {
   int site(const char *n) const { return mj_name2id(m, mjOBJ_SITE, n); }
   Eigen::Vector3d pos(int s) const { return Eigen::Vector3d(d->site_xpos + 3 * s); }
   Mat3 rot(int s) const { return Mat3(d->site_xmat + 9 * s); }
-  // The static wrench the sensor reads (holding the handle up), sensor frame.
+  // The static wrench the sensor reads: the handle's weight (pointing down)
+  // that the tool side applies to the sensor, sensor frame, moment about its
+  // origin (docs/fts.md's sign convention).
   Vec6 staticFt() const {
     const int fs = site("ft_site"), hb = mj_name2id(m, mjOBJ_BODY, "handle");
-    const Eigen::Vector3d Fw(0, 0, kHandleMass * kG);
+    const Eigen::Vector3d Fw(0, 0, -kHandleMass * kG);
     const Eigen::Vector3d c(d->xipos + 3 * hb);
     const Eigen::Vector3d Mw = (c - pos(fs)).cross(Fw);
     const Eigen::Vector3d F = rot(fs).transpose() * Fw, M = rot(fs).transpose() * Mw;
     return {F(0), F(1), F(2), M(0), M(1), M(2)};
+  }
+  // A wrench at the TCP in base axes (sim_true_wrench's) as the sensor sees
+  // it: moved to the sensor origin and rotated into the sensor frame.
+  Vec6 atSensor(const Vec6 &w) const {
+    const int fs = site("ft_site"), tcp = site("tcp");
+    const Eigen::Vector3d F(w[0], w[1], w[2]), T(w[3], w[4], w[5]);
+    const Eigen::Vector3d Ts = T + (pos(tcp) - pos(fs)).cross(F);
+    const Eigen::Vector3d Fe = rot(fs).transpose() * F, Te = rot(fs).transpose() * Ts;
+    return {Fe(0), Fe(1), Fe(2), Te(0), Te(1), Te(2)};
   }
 };
 
@@ -630,7 +641,8 @@ TEST(MujocoPlantFts, ReadsTheHandleWeightWithoutNoise) {
 }
 
 // The hand pushes on the servo-held arm (tracking zero velocity): the sensor
-// reads the weight reaction minus the hand's wrench, both in its own frame.
+// reads the weight plus the hand's wrench, both in its own frame; the true
+// wrench is the hand's at the TCP in base axes.
 TEST(MujocoPlantFts, HandWrenchAppearsInTheReadingWithServosOn) {
   Oracle o;
   ASSERT_NE(o.m, nullptr);
@@ -648,22 +660,16 @@ TEST(MujocoPlantFts, HandWrenchAppearsInTheReadingWithServosOn) {
   const hal_fts_sample f = p.fts();
   const Vec6 tw = p.trueWrench();
 
-  // The oracle at the arm's current pose: the given wrench (base frame, at
-  // the TCP) moved to the sensor and rotated into its frame.
+  // The true wrench is the given one (base frame, at the TCP); the oracle
+  // at the arm's current pose moves it to the sensor and into its frame.
+  EXPECT_LT(maxAbsDiff(tw, w_base), 1e-12);
   o.at(s.q);
-  const int fs = o.site("ft_site"), tcp = o.site("tcp");
-  const Mat3 Rs = o.rot(fs);
-  const Eigen::Vector3d F(w_base[0], w_base[1], w_base[2]), T(w_base[3], w_base[4], w_base[5]);
-  const Eigen::Vector3d Ts = T + (o.pos(tcp) - o.pos(fs)).cross(F);
-  const Eigen::Vector3d Fe = Rs.transpose() * F, Te = Rs.transpose() * Ts;
-  const Vec6 expect_true = {Fe(0), Fe(1), Fe(2), Te(0), Te(1), Te(2)};
-  EXPECT_LT(maxAbsDiff(expect_true, tw.data()), 1e-6);
-
+  const Vec6 hand_s = o.atSensor(tw);
   const Vec6 weight = o.staticFt();
   double e = 0;
-  for (int i = 0; i < 6; i++) e = std::max(e, std::fabs(f.raw[i] - (weight[i] - tw[i])));
-  EXPECT_LT(e, 1e-3) << "raw = weight reaction - hand wrench";
-  std::printf("[ fts      ] servo-held arm, hand wrench: |raw - (weight - hand)| = %.2e\n", e);
+  for (int i = 0; i < 6; i++) e = std::max(e, std::fabs(f.raw[i] - (weight[i] + hand_s[i])));
+  EXPECT_LT(e, 1e-3) << "raw = weight + hand wrench at the sensor";
+  std::printf("[ fts      ] servo-held arm, hand wrench: |raw - (weight + hand)| = %.2e\n", e);
 }
 
 TEST(MujocoPlantFts, NoiseHasTheConfiguredStatistics) {
@@ -763,7 +769,7 @@ TEST(MujocoPlantHand, SpringPullsTowardItsTargetAndShowsInTheSensor) {
   ASSERT_OPEN(p);
   p.cycles(command(true, true), 200);
   o.at(p.read().q);
-  const int tcp = o.site("tcp"), fs = o.site("ft_site");
+  const int tcp = o.site("tcp");
   const Eigen::Vector3d p0 = o.pos(tcp);
   hal_hand h;
   std::memset(&h, 0, sizeof h);
@@ -780,18 +786,18 @@ TEST(MujocoPlantHand, SpringPullsTowardItsTargetAndShowsInTheSensor) {
   const hal_robot_state s = p.read();
   o.at(s.q);
   const Vec6 tw = p.trueWrench();
-  // k * (target - TCP), in the sensor frame. The TCP has given way a little
-  // (the velocity servo's integrator is a position spring of M kp / ti per
+  // k * (target - TCP), base frame. The TCP has given way a little (the
+  // velocity servo's integrator is a position spring of M kp / ti per
   // joint), and is at rest again.
   const Eigen::Vector3d target = p0 + offset;
-  const Eigen::Vector3d Fe = o.rot(fs).transpose() * (500.0 * (target - o.pos(tcp)));
+  const Eigen::Vector3d Fe = 500.0 * (target - o.pos(tcp));
   for (int i = 0; i < 3; i++) EXPECT_NEAR(tw[i], Fe(i), 1e-3) << "force " << i;
   EXPECT_GT(Fe.norm(), 0.9 * 500.0 * offset.norm()) << "the servo holds most of the pull";
   std::printf("[ hand     ] spring pull %.3f N of %.3f N at the held arm (TCP gave way %.2f mm)\n",
               Fe.norm(), 500.0 * offset.norm(), (o.pos(tcp) - p0).norm() * 1e3);
-  const Vec6 weight = o.staticFt();
+  const Vec6 weight = o.staticFt(), hand_s = o.atSensor(tw);
   const hal_fts_sample f = p.fts();
-  for (int i = 0; i < 6; i++) EXPECT_NEAR(f.raw[i], weight[i] - tw[i], 1e-3) << "raw " << i;
+  for (int i = 0; i < 6; i++) EXPECT_NEAR(f.raw[i], weight[i] + hand_s[i], 1e-3) << "raw " << i;
 
   // Servos off and brakes released: the spring (with gravity) moves the arm.
   h.target_v[2] = 0.0;
@@ -840,8 +846,7 @@ TEST(MujocoPlantHand, TremorAndMovingTargetAndInputChecks) {
   h.tremor_dir[0] = 3.0;  // normalised by the plant
   ASSERT_EQ(hal_sim_set_hand(p.inst(), &h), HAL_OK);
   // A 10 Hz tremor of 2 N along x: over 0.1 s the hand's force swings
-  // through 0 and +-2 N (checked on its norm, since the true wrench comes in
-  // the sensor frame).
+  // through 0 and +-2 N (checked on its norm).
   double lo = 1e9, hi = 0;
   for (int k = 0; k < 100; k++) {
     p.cycle(command(false, false));

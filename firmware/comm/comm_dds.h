@@ -1,0 +1,117 @@
+/*
+ * comm_dds.h - the target's end of the command interface over Cyclone DDS
+ * (thesis 4.2.4 CPM, 4.2.5 DTM; docs/protocol.md).
+ *
+ * What it does, all in the ONE normal-priority thread of the executive
+ * (exec_options.poll / on_ack / on_sample; --clock sim: between cycles,
+ * --clock realtime: the comm loop), which is therefore the only producer
+ * into the command queue:
+ *
+ *   comm_dds_open()    participant on the domain, topics Command, Ack,
+ *                      Telemetry, MDL in the partition; publishes the MDL
+ *                      (transient-local: a host that comes later gets it).
+ *   comm_dds_poll()    the CPM: asleep on a waitset until a command or a
+ *                      liveliness event comes (at most `timeout`); decodes
+ *                      by the MDL and checks (cpm_handle_packet), hands
+ *                      accepted commands to the cycle, answers refusals at
+ *                      once with CMD-FAIL. A host whose Command writer's
+ *                      liveliness lease expires while it owns the target is
+ *                      reported to the cycle (CMD_INTERNAL_HOST_LOST): in
+ *                      RUNNING that is FAULT_HOST_LOST, motion ramps to zero.
+ *   comm_dds_on_ack()  every acknowledgement of the cycle, to the host
+ *                      that sent the command (CMD-DONE, TSK-DONE, INIT-DONE).
+ *   comm_dds_on_sample() the DTM: one packet per task loop when that loop
+ *                      has new data; the telemetry writer never blocks (a
+ *                      full buffer drops and counts).
+ *   comm_dds_close()   waits briefly for the last acks to be delivered,
+ *                      then deletes everything.
+ *
+ * Sequence numbers: each network command gets a target-wide number
+ * (PROTO_SEQ_NET_BASE + n) for its way through the cycle; acknowledgements
+ * are translated back to the host's own number and client id, so that two
+ * host processes with the same host id never see each other's acks.
+ *
+ * Start-up and shut-down may allocate; poll, on_ack and on_sample do not
+ * allocate in this module (Cyclone may, inside dds_write / dds_take).
+ */
+#ifndef MODICAS_COMM_DDS_H
+#define MODICAS_COMM_DDS_H
+
+#include <pthread.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "comm/cpm.h"
+#include "core/runtime.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define COMM_PARTITION_MAX 64
+#define COMM_ROUTES 4096            /* network commands in flight (power of two) */
+#define COMM_WRITERS 64             /* hosts' Command writers remembered */
+#define COMM_LOST_MAX 16
+
+typedef struct {
+    uint32_t domain;                /* DDS domain id */
+    char partition[COMM_PARTITION_MAX];
+    double host_lease;              /* [s] liveliness lease a host's writer must offer */
+    int verbose;                    /* refusals and host events to stderr */
+} comm_dds_options;
+
+typedef struct {
+    uint32_t internal;              /* 0: free */
+    uint32_t client_seq;
+    uint64_t client;
+    uint32_t host;
+} comm_route;
+
+typedef struct {
+    uint64_t received;              /* command samples taken */
+    uint64_t refused;               /* answered CMD-FAIL by the CPM / decoder */
+    uint64_t acks;                  /* acknowledgements published */
+    uint64_t telemetry;             /* telemetry packets published */
+    uint64_t telemetry_failed;      /* dds_write would have blocked or failed */
+    uint64_t hosts_lost;            /* owner liveliness losses signalled */
+} comm_dds_stats;
+
+typedef struct {
+    modicas_runtime *rt;
+    comm_dds_options opt;
+    int realtime;                   /* --clock realtime: return to let acks drain */
+    int32_t participant, t_cmd, t_ack, t_tel, t_mdl;
+    int32_t r_cmd, w_ack, w_tel, w_mdl, ws, rcond, gc;
+    uint32_t next_seq;
+    uint32_t outstanding;           /* network commands without CMD-DONE/FAIL yet */
+    comm_route route[COMM_ROUTES];
+    struct { uint64_t handle; uint32_t host; } writer[COMM_WRITERS];
+    int writer_next;
+    pthread_mutex_t lost_lock;      /* the liveliness listener runs in Cyclone's thread */
+    uint64_t lost[COMM_LOST_MAX];
+    int nlost;
+    uint32_t lost_pending_host;     /* a host-lost the full queue could not take yet */
+    uint32_t tel_count[2];
+    uint32_t fts_divider;
+    double last_wrench[6];
+    int have_wrench;
+    comm_dds_stats st;
+    int opened;
+} comm_dds;
+
+void comm_dds_options_default(comm_dds_options *o);
+
+/* 0, or -1 with err (what failed and Cyclone's reason). rt must be open
+ * (CONFIGURATION); it is read, never written, except through its queues. */
+int comm_dds_open(comm_dds *d, const comm_dds_options *o, modicas_runtime *rt, char *err,
+                  size_t errlen);
+void comm_dds_poll(void *user, cpm *parser, double timeout);
+void comm_dds_on_ack(void *user, const ack *a);
+void comm_dds_on_sample(void *user, const telemetry_sample *s);
+void comm_dds_close(comm_dds *d);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

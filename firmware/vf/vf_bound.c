@@ -1,0 +1,228 @@
+/*
+ * vf_bound.c - boundary coefficients (5.16), (5.17), (5.23), the braking
+ * envelope and the constraint clamp. See vf_bound.h.
+ */
+#include "vf/vf_bound.h"
+
+#include <math.h>
+
+double vf_cu_boundary(double c_u, double delta_norm, double r_u, double mu_u, int inward)
+{
+    if (inward)
+        return c_u;
+    double d = r_u - delta_norm;
+    if (d >= mu_u)
+        return c_u;
+    if (d <= 0.0)
+        return 0.0;
+    return c_u * d / mu_u; /* (5.16), the transition band */
+}
+
+double vf_cv_boundary(double c_v, double e_norm, double r_v, double mu_v, int n)
+{
+    if (e_norm > r_v)
+        return c_v;
+    double d = r_v - e_norm;
+    if (d >= mu_v)
+        return 1.0;
+    return c_v - pow(d / mu_v, (double)n) * (c_v - 1.0); /* (5.17) */
+}
+
+double vf_cu_target(double e_norm, double mu_e)
+{
+    return e_norm <= mu_e ? e_norm / mu_e : 1.0; /* (5.23) */
+}
+
+double vf_transition(double d, double mu, double c_out, int n)
+{
+    if (d >= mu)
+        return 1.0;
+    if (!(d > 0.0))
+        return c_out;
+    double u = d / mu, un = u;
+    for (int i = 1; i < n; i++)
+        un *= u;
+    return c_out + (1.0 - c_out) * un;
+}
+
+/* The discrete stop (vf_bound.h): from v = (m + f) a dt the arm moves
+ * v, v - a dt, ..., f a dt for one period each, D(v) = v dt + D(v - a dt). */
+double vf_brake_speed(double d, double a, double dt)
+{
+    if (!(d > 0.0))
+        return 0.0;
+    const double x = d / (a * dt * dt); /* distance in units of a dt^2 */
+    double m = floor(0.5 * (sqrt(8.0 * x + 1.0) - 1.0));
+    while (m > 0.0 && 0.5 * m * (m + 1.0) > x) /* guard the floor against rounding */
+        m -= 1.0;
+    while (0.5 * (m + 1.0) * (m + 2.0) <= x)
+        m += 1.0;
+    double f = (x - 0.5 * m * (m + 1.0)) / (m + 1.0);
+    if (f > 1.0)
+        f = 1.0;
+    return (m + f) * a * dt;
+}
+
+/* A unit vector perpendicular to a (deterministic). */
+static void any_perp(const kin_vec3 *a, kin_vec3 *out)
+{
+    int k = 0; /* the axis least aligned with a */
+    for (int i = 1; i < 3; i++)
+        if (fabs(a->v[i]) < fabs(a->v[k]))
+            k = i;
+    kin_vec3 e = { { 0.0, 0.0, 0.0 } };
+    e.v[k] = 1.0;
+    kin_vec3 c;
+    kin_v3_cross(a, &e, &c);
+    kin_v3_scale(&c, 1.0 / kin_v3_norm(&c), out);
+}
+
+/* Radial unit direction of x about the unit axis a; on the axis from the
+ * velocity hint, else any perpendicular. Returns rho = |x perp a|. */
+static double radial(const kin_vec3 *x, const kin_vec3 *a, const kin_vec3 *v_hint, kin_vec3 *rh)
+{
+    double h = kin_v3_dot(x, a);
+    kin_vec3 xr;
+    for (int i = 0; i < 3; i++)
+        xr.v[i] = x->v[i] - h * a->v[i];
+    double rho = kin_v3_norm(&xr);
+    if (rho > 1e-12) {
+        kin_v3_scale(&xr, 1.0 / rho, rh);
+        return rho;
+    }
+    if (v_hint) {
+        double hv = kin_v3_dot(v_hint, a);
+        kin_vec3 vr;
+        for (int i = 0; i < 3; i++)
+            vr.v[i] = v_hint->v[i] - hv * a->v[i];
+        double vn = kin_v3_norm(&vr);
+        if (vn > 1e-15) {
+            kin_v3_scale(&vr, 1.0 / vn, rh);
+            return rho;
+        }
+    }
+    any_perp(a, rh);
+    return rho;
+}
+
+void vf_constraint_eval(const vf_constraint *c, const kin_vec3 *p, const kin_vec3 *v_hint,
+                        double *d, kin_vec3 *n)
+{
+    kin_vec3 x;
+    switch (c->geom) {
+    case VF_G_PLANE:
+        kin_v3_sub(&c->c, p, &x);
+        *d = kin_v3_dot(&c->a, &x);
+        *n = c->a;
+        return;
+    case VF_G_CYL: {
+        kin_v3_sub(p, &c->c, &x);
+        kin_vec3 rh;
+        double rho = radial(&x, &c->a, v_hint, &rh);
+        *d = c->r - rho;
+        *n = rh;
+        return;
+    }
+    case VF_G_CONE: {
+        kin_v3_sub(p, &c->c, &x);
+        kin_vec3 rh;
+        double rho = radial(&x, &c->a, v_hint, &rh);
+        double h = kin_v3_dot(&x, &c->a);
+        double sp = sin(c->r), cp = cos(c->r);
+        if (h * cp + rho * sp >= 0.0) {
+            /* the nearest surface point is on the generator through rh */
+            *d = h * sp - rho * cp;
+            for (int i = 0; i < 3; i++)
+                n->v[i] = cp * rh.v[i] - sp * c->a.v[i];
+        } else {
+            /* behind the apex: the apex is the nearest point */
+            double xn = kin_v3_norm(&x);
+            *d = -xn;
+            if (xn > 1e-15)
+                kin_v3_scale(&x, 1.0 / xn, n);
+            else
+                kin_v3_scale(&c->a, -1.0, n);
+        }
+        return;
+    }
+    case VF_G_FIXED:
+    default:
+        *d = c->d;
+        *n = c->n;
+        return;
+    }
+}
+
+unsigned vf_clamp(const vf_constraint *c, int nc, const kin_vec3 *p, double a_brake, double dt,
+                  int shape, kin_vec3 *v)
+{
+    unsigned mask = 0;
+    for (int pass = 0; pass < 2; pass++) {
+        for (int i = 0; i < nc; i++) {
+            double d;
+            kin_vec3 n;
+            vf_constraint_eval(&c[i], p, v, &d, &n);
+            double vn = kin_v3_dot(&n, v);
+            if (!(vn > 0.0))
+                continue; /* inward or tangential: never touched */
+            double target = vn;
+            if (shape && pass == 0) /* the transition, (5.16) / (5.17) / (5.23) */
+                target = vn * vf_transition(d, c[i].mu, c[i].c_out, c[i].n_exp);
+            if (c[i].hard) {
+                double b = vf_brake_speed(d, a_brake, dt);
+                if (target > b)
+                    target = b;
+            }
+            if (target < vn) {
+                for (int k = 0; k < 3; k++)
+                    v->v[k] -= (vn - target) * n.v[k];
+                mask |= 1u << i;
+            }
+        }
+    }
+    /* What two passes could not satisfy: scale the block down (v = 0
+     * satisfies every hard constraint, B(d) >= 0). */
+    double lam = 1.0;
+    for (int i = 0; i < nc; i++) {
+        if (!c[i].hard)
+            continue;
+        double d;
+        kin_vec3 n;
+        vf_constraint_eval(&c[i], p, v, &d, &n);
+        double vn = kin_v3_dot(&n, v);
+        double b = vf_brake_speed(d, a_brake, dt);
+        if (vn > b * (1.0 + 1e-12) + 1e-15) {
+            double l = b / vn;
+            if (l < lam)
+                lam = l;
+            mask |= 1u << i;
+        }
+    }
+    if (lam < 1.0)
+        kin_v3_scale(v, lam, v);
+    return mask;
+}
+
+unsigned vf_correct_curved(const vf_constraint *c, int nc, const kin_vec3 *p, double dt,
+                           kin_vec3 *v)
+{
+    unsigned mask = 0;
+    for (int i = 0; i < nc; i++) {
+        if (!c[i].hard || (c[i].geom != VF_G_CYL && c[i].geom != VF_G_CONE))
+            continue;
+        double d0, d1;
+        kin_vec3 n0, n1, p1;
+        vf_constraint_eval(&c[i], p, v, &d0, &n0);
+        for (int k = 0; k < 3; k++)
+            p1.v[k] = p->v[k] + v->v[k] * dt;
+        vf_constraint_eval(&c[i], &p1, v, &d1, &n1);
+        double target = d0 < 0.0 ? d0 : 0.0;
+        if (d1 < target) {
+            double corr = (target - d1) / dt; /* moving along -n1 raises d */
+            for (int k = 0; k < 3; k++)
+                v->v[k] -= corr * n1.v[k];
+            mask |= 1u << i;
+        }
+    }
+    return mask;
+}

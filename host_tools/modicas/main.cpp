@@ -1,0 +1,1043 @@
+// modicas - the host's command line for modicasd (thesis 4.2 command
+// library; docs/protocol.md). Every subcommand is one or a few commands of
+// Table 4.1 sent through libmodicas (CSM), encoded from the MDL the target
+// published; `monitor` and `record` read telemetry (DRM).
+//
+// Units on the command line: millimetres and degrees (mm/s, deg/s,
+// deg/s^2); SI on the wire.
+//
+// Exit codes:
+//   0  done (CMD-DONE; with --wait also TSK-DONE)
+//   1  refused (CMD-FAIL), or a waited task ended with an error
+//   2  usage: bad arguments, or a command the target's MDL does not offer
+//   3  no target (no MDL on the domain, no match) or a timeout
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <unistd.h>
+#include <vector>
+
+extern "C" {
+#include "comm/proto.h"
+#include "control/tcl_rob.h"
+#include "core/command.h"
+#include "core/runtime.h"
+#include "core/scenario.h"
+#include "libmodicas.h"
+}
+
+using json = nlohmann::json;
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+constexpr int kExitDone = 0, kExitRefused = 1, kExitUsage = 2, kExitNoTarget = 3;
+
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop = true; }
+
+struct Global {
+  unsigned domain = 0;
+  std::string partition = "modicas";
+  unsigned host_id = 0;
+  double lease = 0;
+  double timeout = -1;          // -1: 5 s, or 300 s with --wait
+  double connect_timeout = 5;
+  bool json = false;
+  bool verbose = false;
+};
+
+int exit_of(int rc) {
+  switch (rc) {
+  case MODICAS_OK: return kExitDone;
+  case MODICAS_E_REFUSED:
+  case MODICAS_E_TASK: return kExitRefused;
+  case MODICAS_E_USAGE:
+  case MODICAS_E_MDL: return kExitUsage;
+  default: return kExitNoTarget;
+  }
+}
+
+const char *result_name(int rc) {
+  switch (rc) {
+  case MODICAS_OK: return "done";
+  case MODICAS_E_REFUSED: return "refused";
+  case MODICAS_E_TASK: return "task-failed";
+  case MODICAS_E_USAGE: return "usage";
+  case MODICAS_E_MDL: return "not-offered";
+  case MODICAS_E_NOTARGET: return "no-target";
+  case MODICAS_E_TIMEOUT: return "timeout";
+  default: return "dds-error";
+  }
+}
+
+// The names of runtime_fault bits (runtime.h); the same as runtime_fault_string().
+std::vector<std::string> fault_names(uint32_t f) {
+  static const struct { uint32_t bit; const char *name; } names[] = {
+      {FAULT_DRIVE, "DRIVE"},       {FAULT_DRIVE_WATCHDOG, "DRIVE_WATCHDOG"},
+      {FAULT_HAL_READ, "HAL_READ"}, {FAULT_HAL_WRITE, "HAL_WRITE"},
+      {FAULT_SAFETY, "SAFETY"},     {FAULT_FTS, "FTS"},
+      {FAULT_NAV, "NAV"},           {FAULT_OVERRUN, "OVERRUN"},
+      {FAULT_HOST_LOST, "HOST_LOST"}, {FAULT_TASK, "TASK"},
+      {FAULT_FATAL, "FATAL"},
+  };
+  std::vector<std::string> out;
+  for (const auto &n : names)
+    if (f & n.bit) out.push_back(n.name);
+  return out;
+}
+
+std::string join(const std::vector<std::string> &v, const char *sep) {
+  std::string s;
+  for (size_t i = 0; i < v.size(); i++) s += (i ? sep : "") + v[i];
+  return s.empty() ? "none" : s;
+}
+
+double parse_number(const std::string &s, const char *what) {
+  size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(s, &used);
+  } catch (...) {
+    used = 0;
+  }
+  if (used != s.size() || s.empty()) throw CLI::ValidationError(what, "'" + s + "' is not a number");
+  return v;
+}
+
+std::vector<double> numbers(const std::vector<std::string> &args, size_t want, const char *what) {
+  if (args.size() != want)
+    throw CLI::ValidationError(what, "takes " + std::to_string(want) + " numbers, got " +
+                                         std::to_string(args.size()));
+  std::vector<double> v;
+  for (const auto &a : args) v.push_back(parse_number(a, what));
+  return v;
+}
+
+// "V" or "V1,V2,...,Vn"
+std::vector<double> list_or_one(const std::string &s, size_t n, const char *what) {
+  std::vector<double> v;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) v.push_back(parse_number(item, what));
+  if (v.size() == 1) v.assign(n, v[0]);
+  if (v.size() != n)
+    throw CLI::ValidationError(what, "expects one value or " + std::to_string(n) + ", comma-separated");
+  return v;
+}
+
+uint8_t loops_mask(const std::string &s) {
+  uint8_t m = 1;  // TCL-ROB always
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (item == "rob") m |= 1;
+    else if (item == "fts") m |= 2;
+    else if (item == "nav") m |= 4;
+    else if (item == "none") {
+    } else
+      throw CLI::ValidationError("--loops", "expected a list of rob, fts, nav (or none)");
+  }
+  return m;
+}
+
+// A connection for one invocation; prints the error itself.
+struct Session {
+  modicas_client *m = nullptr;
+  ~Session() { modicas_close(m); }
+};
+
+int open_session(const Global &g, bool commands, Session &s, std::string &err) {
+  modicas_options o;
+  modicas_options_default(&o);
+  o.domain = g.domain;
+  o.partition = g.partition.c_str();
+  o.host_id = g.host_id;
+  o.lease_s = g.lease;
+  o.connect_timeout_s = g.connect_timeout;
+  o.commands = commands;
+  char e[512] = "";
+  int rc = modicas_open(&o, &s.m, e, sizeof e);
+  err = e;
+  return rc;
+}
+
+void report_error(const Global &g, int rc, const std::string &err, const char *tag = nullptr) {
+  if (g.json) {
+    json j{{"result", result_name(rc)}, {"error", err}};
+    if (tag) j["tag"] = tag;
+    std::cout << j.dump() << std::endl;
+  } else {
+    std::cerr << "modicas: " << err << std::endl;
+  }
+}
+
+double timeout_for(const Global &g, bool wait) { return g.timeout > 0 ? g.timeout : (wait ? 300.0 : 5.0); }
+
+// Prints the outcome of one command (not GET's data) and returns the exit code.
+int report(const Global &g, int rc, const modicas_result &res, const std::string &err, const char *tag,
+           bool wait) {
+  if (g.json) {
+    json j{{"tag", tag}, {"result", result_name(rc)}};
+    if (rc == MODICAS_OK || rc == MODICAS_E_REFUSED || rc == MODICAS_E_TASK) {
+      j["seq"] = res.done.seq;
+      j["ack"] = proto_ack_name(res.done.kind);
+      j["rtt_ms"] = res.rtt_s * 1e3;
+    }
+    if (rc == MODICAS_E_REFUSED) {
+      j["code"] = cmd_error_name(res.done.code);
+      j["code_value"] = static_cast<int>(res.done.code);
+      j["reason"] = res.done.reason;
+    } else if (rc == MODICAS_E_TASK) {
+      j["code"] = cmd_error_name(res.task.code);
+      j["code_value"] = static_cast<int>(res.task.code);
+      j["reason"] = res.task.reason;
+    } else if (rc != MODICAS_OK) {
+      j["error"] = err;
+    }
+    if (wait && res.got_task) j["task"] = "TSK-DONE";
+    std::cout << j.dump() << std::endl;
+  } else if (rc == MODICAS_OK) {
+    if (g.verbose || wait)
+      std::cout << tag << ": seq " << res.done.seq << " CMD-DONE" << (res.got_task ? ", TSK-DONE" : "")
+                << std::endl;
+  } else if (rc == MODICAS_E_REFUSED) {
+    std::cerr << "modicas: " << tag << " refused: " << cmd_error_name(res.done.code) << " ("
+              << res.done.code << "): " << res.done.reason << std::endl;
+  } else {
+    std::cerr << "modicas: " << err << std::endl;
+  }
+  return exit_of(rc);
+}
+
+// Sends one command by tag and named values.
+int send_named(const Global &g, const char *tag, std::vector<proto_named> vals, bool wait) {
+  Session s;
+  std::string err;
+  int rc = open_session(g, true, s, err);
+  if (rc != MODICAS_OK) {
+    report_error(g, rc, err, tag);
+    return exit_of(rc);
+  }
+  modicas_result res;
+  char e[512] = "";
+  rc = modicas_send_named(s.m, tag, vals.data(), static_cast<int>(vals.size()), wait ? MODICAS_WAIT : 0,
+                          timeout_for(g, wait), &res, e, sizeof e);
+  return report(g, rc, res, e, tag, wait);
+}
+
+// ---- GET ----------------------------------------------------------------------------------
+
+json get_json(const std::string &var, const modicas_result &res) {
+  auto field = [&](const char *name, int want) {
+    int n = 0;
+    const double *v = modicas_reply_get(&res, name, &n);
+    if (!v || n != want) throw std::runtime_error(std::string("reply has no field ") + name);
+    return std::vector<double>(v, v + n);
+  };
+  auto scale = [](std::vector<double> v, double k) {
+    for (auto &x : v) x *= k;
+    return v;
+  };
+  if (var == "joints") return json{{"q_deg", scale(field("q", 6), 1 / kDeg)}};
+  if (var == "tcp")
+    return json{{"p_mm", scale(field("p", 3), 1e3)}, {"rpy_deg", scale(field("rpy", 3), 1 / kDeg)}};
+  if (var == "wrench") return json{{"f_n", field("f", 3)}, {"m_nm", field("m", 3)}};
+  if (var == "state") {
+    uint32_t faults = static_cast<uint32_t>(field("faults", 1)[0]);
+    int st = static_cast<int>(field("state", 1)[0]), sub = static_cast<int>(field("substate", 1)[0]);
+    return json{{"state", sys_state_name(static_cast<sys_state>(st))},
+                {"substate", rob_substate_name(static_cast<rob_substate>(sub))},
+                {"faults", fault_names(faults)},
+                {"faults_value", faults},
+                {"brakes_released", static_cast<int>(field("brakes_released", 1)[0])},
+                {"servo_on", static_cast<int>(field("servo_on", 1)[0])}};
+  }
+  // timing
+  return json{{"tick", static_cast<uint64_t>(field("tick", 1)[0])},
+              {"t_s", field("t", 1)[0]},
+              {"overruns", static_cast<uint64_t>(field("overruns", 1)[0])},
+              {"late_last_s", field("late_last", 1)[0]},
+              {"late_max_s", field("late_max", 1)[0]},
+              {"compute_last_s", field("compute_last", 1)[0]},
+              {"compute_max_s", field("compute_max", 1)[0]}};
+}
+
+std::string get_text(const std::string &var, const json &j) {
+  std::ostringstream o;
+  o.setf(std::ios::fixed);
+  o.precision(3);
+  auto arr = [&](const char *k) {
+    for (const auto &x : j[k]) o << " " << x.get<double>();
+  };
+  if (var == "joints") {
+    o << "q [deg]:";
+    arr("q_deg");
+  } else if (var == "tcp") {
+    o << "p [mm]:";
+    arr("p_mm");
+    o << "  rpy [deg]:";
+    arr("rpy_deg");
+  } else if (var == "wrench") {
+    o << "f [N]:";
+    arr("f_n");
+    o << "  m [N m]:";
+    arr("m_nm");
+  } else if (var == "state") {
+    o << "state " << j["state"].get<std::string>() << "  substate " << j["substate"].get<std::string>()
+      << "  faults " << join(j["faults"].get<std::vector<std::string>>(), "|") << "  brakes_released 0x"
+      << std::hex << j["brakes_released"].get<int>() << std::dec << "  servo_on " << j["servo_on"].get<int>();
+  } else {
+    o.precision(6);
+    o << "tick " << j["tick"].get<uint64_t>() << "  t " << j["t_s"].get<double>() << " s  overruns "
+      << j["overruns"].get<uint64_t>() << "  late max " << j["late_max_s"].get<double>() * 1e6
+      << " us  compute max " << j["compute_max_s"].get<double>() * 1e6 << " us";
+  }
+  return o.str();
+}
+
+int do_get(const Global &g, const std::string &var) {
+  static const std::pair<const char *, const char *> tags[] = {
+      {"joints", "GET_JOINTS"}, {"tcp", "GET_TCP"}, {"state", "GET_STATE"},
+      {"wrench", "GET_WRENCH"}, {"timing", "GET_TIMING"}};
+  const char *tag = nullptr;
+  for (const auto &t : tags)
+    if (var == t.first) tag = t.second;
+  if (!tag) throw CLI::ValidationError("VAR", "expected joints, tcp, state, wrench or timing");
+  Session s;
+  std::string err;
+  int rc = open_session(g, true, s, err);
+  if (rc != MODICAS_OK) {
+    report_error(g, rc, err, tag);
+    return exit_of(rc);
+  }
+  modicas_result res;
+  char e[512] = "";
+  rc = modicas_send_named(s.m, tag, nullptr, 0, 0, timeout_for(g, false), &res, e, sizeof e);
+  if (rc != MODICAS_OK) return report(g, rc, res, e, tag, false);
+  json j;
+  try {
+    j = get_json(var, res);
+  } catch (const std::exception &ex) {
+    report_error(g, MODICAS_E_MDL, std::string(tag) + ": " + ex.what());
+    return kExitUsage;
+  }
+  if (g.json)
+    std::cout << j.dump() << std::endl;
+  else
+    std::cout << get_text(var, j) << std::endl;
+  return kExitDone;
+}
+
+// ---- JVEL / CVEL (optionally streamed) --------------------------------------------------------
+
+int stream(const Global &g, const char *tag, const std::vector<proto_named> &vals,
+           const std::vector<proto_named> &zero, double for_s, double rate) {
+  Session s;
+  std::string err;
+  int rc = open_session(g, true, s, err);
+  if (rc != MODICAS_OK) {
+    report_error(g, rc, err, tag);
+    return exit_of(rc);
+  }
+  modicas_result res;
+  char e[512] = "";
+  const double t0 = modicas_now();
+  const double period = 1.0 / (rate > 0 ? rate : 50.0);
+  uint64_t sent = 0;
+  double next = t0;
+  do {
+    rc = modicas_send_named(s.m, tag, vals.data(), static_cast<int>(vals.size()), 0, timeout_for(g, false),
+                            &res, e, sizeof e);
+    if (rc != MODICAS_OK) return report(g, rc, res, e, tag, false);
+    sent++;
+    next += period;
+    double wait = next - modicas_now();
+    if (wait > 0) std::this_thread::sleep_for(std::chrono::duration<double>(wait));
+  } while (for_s > 0 && modicas_now() - t0 < for_s && !g_stop);
+  if (for_s > 0) {
+    // The stream ends: stop at once rather than after the set point's timeout.
+    rc = modicas_send_named(s.m, tag, zero.data(), static_cast<int>(zero.size()), 0, timeout_for(g, false),
+                            &res, e, sizeof e);
+    if (rc != MODICAS_OK) return report(g, rc, res, e, tag, false);
+  }
+  if (g.json) {
+    std::cout << json{{"tag", tag}, {"result", "done"}, {"sent", sent}}.dump() << std::endl;
+  } else if (g.verbose) {
+    std::cout << tag << ": " << sent << " set points sent" << std::endl;
+  }
+  return kExitDone;
+}
+
+// ---- monitor / record -----------------------------------------------------------------------
+
+struct Line {
+  std::string text;
+  json j;
+};
+
+Line status_line(const modicas_tel &rob, const modicas_tel *fts) {
+  auto get = [&](const modicas_tel &t, const char *name, int want) {
+    int n = 0;
+    const double *v = modicas_tel_get(&t, name, &n);
+    std::vector<double> out(static_cast<size_t>(want), NAN);
+    if (v && n == want) out.assign(v, v + n);
+    return out;
+  };
+  auto st = get(rob, "state", 1)[0], sub = get(rob, "substate", 1)[0];
+  auto q = get(rob, "q", 6), p = get(rob, "tcp_p", 3), quat = get(rob, "tcp_q", 4);
+  uint32_t faults = static_cast<uint32_t>(get(rob, "faults", 1)[0]);
+  // rpy from the quaternion (w x y z), R = Rz Ry Rx
+  double w = quat[0], x = quat[1], y = quat[2], z = quat[3];
+  double roll = std::atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y));
+  double pitch = std::asin(std::fmax(-1.0, std::fmin(1.0, 2 * (w * y - z * x))));
+  double yaw = std::atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z));
+  std::vector<double> f(3, 0.0), m(3, 0.0);
+  if (fts) {
+    f = get(*fts, "f", 3);
+    m = get(*fts, "m", 3);
+  }
+  Line l;
+  const char *sname = sys_state_name(static_cast<sys_state>(static_cast<int>(st)));
+  const char *subname = rob_substate_name(static_cast<rob_substate>(static_cast<int>(sub)));
+  std::vector<double> qd(6), pmm(3), rpy{roll / kDeg, pitch / kDeg, yaw / kDeg};
+  for (int i = 0; i < 6; i++) qd[static_cast<size_t>(i)] = q[static_cast<size_t>(i)] / kDeg;
+  for (int i = 0; i < 3; i++) pmm[static_cast<size_t>(i)] = p[static_cast<size_t>(i)] * 1e3;
+  l.j = json{{"tick", static_cast<uint64_t>(get(rob, "tick", 1)[0])},
+             {"state", sname},
+             {"substate", subname},
+             {"q_deg", qd},
+             {"p_mm", pmm},
+             {"rpy_deg", rpy},
+             {"f_n", f},
+             {"m_nm", m},
+             {"faults", fault_names(faults)}};
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "%-13s %-5s q[deg] %7.2f %7.2f %7.2f %7.2f %7.2f %7.2f  tcp[mm] %7.1f %7.1f %7.1f "
+                "rpy[deg] %6.1f %6.1f %6.1f  F[N] %6.2f %6.2f %6.2f  M[Nm] %5.2f %5.2f %5.2f  faults %s",
+                sname, subname, qd[0], qd[1], qd[2], qd[3], qd[4], qd[5], pmm[0], pmm[1], pmm[2], rpy[0],
+                rpy[1], rpy[2], f[0], f[1], f[2], m[0], m[1], m[2], join(fault_names(faults), "|").c_str());
+  l.text = buf;
+  return l;
+}
+
+int do_monitor(const Global &g, double rate, long count, double duration) {
+  Session s;
+  std::string err;
+  int rc = open_session(g, false, s, err);
+  if (rc != MODICAS_OK) {
+    report_error(g, rc, err);
+    return exit_of(rc);
+  }
+  char e[256] = "";
+  rc = modicas_drm_start(s.m, 0, 1, nullptr, nullptr, e, sizeof e);
+  if (rc != MODICAS_OK) {
+    report_error(g, rc, e);
+    return exit_of(rc);
+  }
+  const bool tty = isatty(STDOUT_FILENO) && !g.json;
+  const double t0 = modicas_now(), period = 1.0 / (rate > 0 ? rate : 10.0);
+  long printed = 0;
+  double last_data = t0;
+  uint32_t last_count = 0;
+  while (!g_stop && (count <= 0 || printed < count) && (duration <= 0 || modicas_now() - t0 < duration)) {
+    std::this_thread::sleep_for(std::chrono::duration<double>(period));
+    modicas_tel rob, fts;
+    if (!modicas_drm_latest(s.m, 0, &rob)) {
+      if (modicas_now() - t0 > g.connect_timeout) {
+        report_error(g, MODICAS_E_TIMEOUT, "no telemetry within the connect timeout");
+        return kExitNoTarget;
+      }
+      continue;
+    }
+    if (rob.count != last_count) {
+      last_data = modicas_now();
+      last_count = rob.count;
+    } else if (modicas_now() - last_data > g.connect_timeout) {
+      if (tty) std::cout << std::endl;
+      report_error(g, MODICAS_E_TIMEOUT, "telemetry stopped (the target went away?)");
+      return kExitNoTarget;
+    }
+    bool have_fts = modicas_drm_latest(s.m, 1, &fts);
+    Line l = status_line(rob, have_fts ? &fts : nullptr);
+    if (g.json)
+      std::cout << l.j.dump() << std::endl;
+    else if (tty)
+      std::cout << "\r" << l.text << std::flush;
+    else
+      std::cout << l.text << std::endl;
+    printed++;
+  }
+  if (tty) std::cout << std::endl;
+  return kExitDone;
+}
+
+struct Recorder {
+  std::FILE *f = nullptr;
+  std::mutex mu;
+  std::vector<double> fts;          // latest HPL-FTS values, in its layout's slot order
+  const modicas_mdl_entry *rob = nullptr, *fts_entry = nullptr;
+  std::atomic<long> rows{0};
+  long max_rows = 0;
+};
+
+std::string column_unit(const char *unit) {
+  std::string u;
+  for (const char *p = unit; *p; p++) u += (*p == '/' || *p == ' ') ? '_' : static_cast<char>(std::tolower(*p));
+  return u.empty() ? "" : "_" + u;
+}
+
+void header_of(std::FILE *f, const modicas_mdl_entry *e, const char *prefix) {
+  for (int i = 0; i < e->layout.nfields; i++) {
+    const proto_lfield &fl = e->layout.f[i];
+    for (int k = 0; k < fl.n; k++) {
+      std::string name = std::string(prefix) + fl.name + (fl.n > 1 ? std::to_string(k + 1) : "");
+      if (std::string(fl.name) == "t") name = std::string(prefix) + "t";
+      std::fprintf(f, ",%s%s", name.c_str(), column_unit(fl.unit).c_str());
+    }
+  }
+}
+
+void record_cb(void *user, const modicas_tel *t) {
+  auto *r = static_cast<Recorder *>(user);
+  std::lock_guard<std::mutex> lock(r->mu);
+  if (t->loop == 1) {
+    r->fts.assign(t->v.v, t->v.v + t->entry->layout.nslots);
+    return;
+  }
+  if (r->max_rows > 0 && r->rows >= r->max_rows) return;
+  std::fprintf(r->f, "%.6f,%u,%u", t->host_time, t->count, t->dropped);
+  for (int i = 0; i < t->entry->layout.nslots; i++) {
+    double v = t->v.v[i];
+    if (v == std::floor(v) && std::fabs(v) < 1e15)
+      std::fprintf(r->f, ",%.0f", v);
+    else
+      std::fprintf(r->f, ",%.9g", v);
+  }
+  if (r->fts_entry) {
+    for (int i = 0; i < r->fts_entry->layout.nslots; i++) {
+      if (static_cast<size_t>(i) < r->fts.size())
+        std::fprintf(r->f, ",%.9g", r->fts[static_cast<size_t>(i)]);
+      else
+        std::fprintf(r->f, ",");
+    }
+  }
+  std::fputc('\n', r->f);
+  r->rows++;
+}
+
+int do_record(const Global &g, const std::string &out, double duration, long count, bool best_effort) {
+  Session s;
+  std::string err;
+  int rc = open_session(g, false, s, err);
+  if (rc != MODICAS_OK) {
+    report_error(g, rc, err);
+    return exit_of(rc);
+  }
+  Recorder r;
+  r.max_rows = count;
+  for (int i = 0; i < modicas_mdl_count(s.m); i++) {
+    const modicas_mdl_entry *e = modicas_mdl_at(s.m, i);
+    if (e->cls == PC_TELEMETRY && std::string(e->tag) == "TEL_ROB") r.rob = e;
+    if (e->cls == PC_TELEMETRY && std::string(e->tag) == "TEL_FTS") r.fts_entry = e;
+  }
+  if (!r.rob) {
+    report_error(g, MODICAS_E_MDL, "the target's MDL has no TEL_ROB telemetry");
+    return kExitUsage;
+  }
+  r.f = std::fopen(out.c_str(), "w");
+  if (!r.f) {
+    report_error(g, MODICAS_E_USAGE, out + ": " + std::strerror(errno));
+    return kExitUsage;
+  }
+  std::fprintf(r.f, "host_time_s,count,dropped");
+  header_of(r.f, r.rob, "");
+  if (r.fts_entry) header_of(r.f, r.fts_entry, "fts_");
+  std::fputc('\n', r.f);
+  char e[256] = "";
+  rc = modicas_drm_start(s.m, best_effort ? 0 : 1, 1000, record_cb, &r, e, sizeof e);
+  if (rc != MODICAS_OK) {
+    std::fclose(r.f);
+    report_error(g, rc, e);
+    return exit_of(rc);
+  }
+  const double t0 = modicas_now();
+  while (!g_stop && (duration <= 0 || modicas_now() - t0 < duration) && (count <= 0 || r.rows < count))
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  modicas_drm_stop(s.m);
+  modicas_drm_stats st;
+  modicas_drm_get_stats(s.m, 0, &st);
+  std::fclose(r.f);
+  if (g.json)
+    std::cout << json{{"result", "done"}, {"rows", r.rows.load()}, {"received", st.received}, {"lost", st.lost},
+                      {"source_dropped", st.source_dropped}}
+                     .dump()
+              << std::endl;
+  else
+    std::cerr << "modicas record: " << r.rows << " rows to " << out << " (received " << st.received << ", lost "
+              << st.lost << ", dropped at the source " << st.source_dropped << ")" << std::endl;
+  return kExitDone;
+}
+
+// ---- run FILE ---------------------------------------------------------------------------------
+
+int do_run(const Global &g, const std::string &path) {
+  std::ifstream in(path);
+  if (!in) {
+    report_error(g, MODICAS_E_USAGE, path + ": cannot open");
+    return kExitUsage;
+  }
+  struct Step {
+    int line;
+    std::string text;
+    bool sleep;
+    double seconds;
+    command c;
+  };
+  std::vector<Step> steps;
+  std::string line;
+  int lineno = 0;
+  while (std::getline(in, line)) {
+    lineno++;
+    std::string t = line.substr(0, line.find('#'));
+    size_t a = t.find_first_not_of(" \t\r"), b = t.find_last_not_of(" \t\r");
+    if (a == std::string::npos) continue;
+    t = t.substr(a, b - a + 1);
+    Step s{lineno, t, false, 0, {}};
+    if (t.rfind("sleep", 0) == 0 && (t.size() == 5 || t[5] == ' ' || t[5] == '\t')) {
+      std::istringstream ss(t.substr(5));
+      double sec = -1;
+      std::string rest;
+      if (!(ss >> sec) || (ss >> rest) || !(sec >= 0) || !std::isfinite(sec)) {
+        report_error(g, MODICAS_E_USAGE, path + ":" + std::to_string(lineno) + ": sleep needs SECONDS");
+        return kExitUsage;
+      }
+      s.sleep = true;
+      s.seconds = sec;
+    } else {
+      char err[256];
+      if (scenario_parse_command(t.c_str(), &s.c, err, sizeof err) != 0) {
+        report_error(g, MODICAS_E_USAGE, path + ":" + std::to_string(lineno) + ": " + err);
+        return kExitUsage;
+      }
+    }
+    steps.push_back(s);
+  }
+  Session sess;
+  std::string err;
+  int rc = open_session(g, true, sess, err);
+  if (rc != MODICAS_OK) {
+    report_error(g, rc, err);
+    return exit_of(rc);
+  }
+  for (const auto &s : steps) {
+    if (g_stop) return kExitRefused;
+    if (s.sleep) {
+      std::this_thread::sleep_for(std::chrono::duration<double>(s.seconds));
+      continue;
+    }
+    modicas_result res;
+    char e[512] = "";
+    bool wait = s.c.wait != 0;
+    rc = modicas_send_command(sess.m, &s.c, wait ? MODICAS_WAIT : 0, timeout_for(g, wait), &res, e, sizeof e);
+    const char *tag = res.entry ? res.entry->tag : cmd_name(s.c.kind);
+    if (g.json) {
+      json j{{"line", s.line}, {"command", s.text}, {"tag", tag}, {"result", result_name(rc)}};
+      if (rc == MODICAS_E_REFUSED) {
+        j["code"] = cmd_error_name(res.done.code);
+        j["reason"] = res.done.reason;
+      } else if (rc != MODICAS_OK) {
+        j["error"] = e;
+      }
+      if (rc == MODICAS_OK && s.c.kind == CMD_GET) j["data"] = std::vector<double>(res.done.data, res.done.data + res.done.ndata);
+      std::cout << j.dump() << std::endl;
+    } else {
+      if (rc == MODICAS_OK) {
+        std::cout << path << ":" << s.line << ": " << s.text << ": done";
+        if (s.c.kind == CMD_GET)
+          for (int i = 0; i < res.done.ndata; i++) std::cout << " " << res.done.data[i];
+        std::cout << std::endl;
+      } else if (rc == MODICAS_E_REFUSED) {
+        std::cerr << path << ":" << s.line << ": " << s.text << ": refused: " << cmd_error_name(res.done.code)
+                  << ": " << res.done.reason << std::endl;
+      } else {
+        std::cerr << path << ":" << s.line << ": " << s.text << ": " << e << std::endl;
+      }
+    }
+    if (rc != MODICAS_OK) return exit_of(rc);
+  }
+  return kExitDone;
+}
+
+// ---- mdl ------------------------------------------------------------------------------------
+
+int do_mdl(const Global &g) {
+  Session s;
+  std::string err;
+  int rc = open_session(g, false, s, err);
+  if (rc != MODICAS_OK) {
+    report_error(g, rc, err);
+    return exit_of(rc);
+  }
+  if (g.json) {
+    json entries = json::array();
+    for (int i = 0; i < modicas_mdl_count(s.m); i++) {
+      const modicas_mdl_entry *e = modicas_mdl_at(s.m, i);
+      entries.push_back({{"id", e->id}, {"tag", e->tag}, {"class", proto_class_name(e->cls)},
+                         {"type", e->typedef_text}, {"reply", e->reply_text}});
+    }
+    std::cout << json{{"target", modicas_target_name(s.m)}, {"period_s", modicas_target_period(s.m)},
+                      {"host_lease_s", modicas_target_lease(s.m)}, {"entries", entries}}
+                     .dump()
+              << std::endl;
+  } else {
+    std::printf("%s, period %.4f s, host lease %.3f s\n", modicas_target_name(s.m), modicas_target_period(s.m),
+                modicas_target_lease(s.m));
+    for (int i = 0; i < modicas_mdl_count(s.m); i++) {
+      const modicas_mdl_entry *e = modicas_mdl_at(s.m, i);
+      std::printf("0x%04x %-10s %-11s %s%s%s\n", e->id, proto_class_name(e->cls), e->tag, e->typedef_text,
+                  e->reply_text[0] ? "  -> " : "", e->reply_text);
+    }
+  }
+  return kExitDone;
+}
+
+// GVF from the fields of the target's MDL entry (the fixture's structure
+// belongs to the guidance controller; the host only fills it by name).
+int do_gvf(const Global &g, const std::string &spec_text, bool wait) {
+  json spec = json::object();
+  if (!spec_text.empty()) {
+    try {
+      spec = json::parse(spec_text);
+    } catch (const std::exception &ex) {
+      throw CLI::ValidationError("--spec", std::string("not JSON: ") + ex.what());
+    }
+    if (!spec.is_object()) throw CLI::ValidationError("--spec", "expects a JSON object");
+  }
+  Session s;
+  std::string err;
+  int rc = open_session(g, true, s, err);
+  if (rc != MODICAS_OK) {
+    report_error(g, rc, err, "GVF");
+    return exit_of(rc);
+  }
+  const modicas_mdl_entry *e = modicas_mdl_find(s.m, "GVF");
+  if (!e) {
+    report_error(g, MODICAS_E_MDL, "the target does not offer GVF");
+    return kExitUsage;
+  }
+  std::vector<std::vector<double>> store(static_cast<size_t>(e->layout.nfields));
+  std::vector<proto_named> vals;
+  for (int i = 0; i < e->layout.nfields; i++) {
+    const proto_lfield &f = e->layout.f[i];
+    auto &v = store[static_cast<size_t>(i)];
+    v.assign(f.n, 0.0);
+    if (std::string(f.name) == "target_R" && f.n == 9) v = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    if (spec.contains(f.name)) {
+      const json &x = spec[f.name];
+      if (x.is_number()) {
+        v.assign(f.n, x.get<double>());
+      } else if (x.is_array() && x.size() == f.n) {
+        for (size_t k = 0; k < f.n; k++) v[k] = x[k].get<double>();
+      } else {
+        throw CLI::ValidationError("--spec", std::string(f.name) + " takes " + std::to_string(f.n) + " numbers");
+      }
+    }
+    vals.push_back(proto_named{f.name, v.data(), static_cast<int>(v.size()), nullptr});
+  }
+  for (auto it = spec.begin(); it != spec.end(); ++it)
+    if (proto_layout_find(&e->layout, it.key().c_str()) < 0)
+      throw CLI::ValidationError("--spec", "'" + it.key() + "' is not a field of the target's GVF");
+  modicas_result res;
+  char e2[512] = "";
+  rc = modicas_send_named(s.m, "GVF", vals.data(), static_cast<int>(vals.size()), wait ? MODICAS_WAIT : 0,
+                          timeout_for(g, wait), &res, e2, sizeof e2);
+  return report(g, rc, res, e2, "GVF", wait);
+}
+
+proto_named nv(const char *name, const std::vector<double> &v) {
+  return proto_named{name, v.data(), static_cast<int>(v.size()), nullptr};
+}
+
+std::vector<double> scaled(std::vector<double> v, double k, size_t from = 0, size_t to = SIZE_MAX) {
+  for (size_t i = from; i < v.size() && i < to; i++) v[i] *= k;
+  return v;
+}
+
+}  // namespace
+
+int main(int argc, char **argv) {
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  Global g;
+  CLI::App app{"modicas - commands to modicasd over DDS (units: mm, deg; docs/protocol.md)\n"
+               "Exit codes: 0 done, 1 refused (CMD-FAIL) or task failed, 2 usage or not offered by the\n"
+               "target's MDL, 3 no target or timeout."};
+  app.require_subcommand(1);
+  app.fallthrough();
+  app.add_option("--domain", g.domain, "DDS domain id (default 0)")->check(CLI::Range(0, 230));
+  app.add_option("--partition", g.partition, "DDS partition (default modicas)");
+  app.add_option("--host-id", g.host_id,
+                 "this host's identity (default: $MODICAS_HOST_ID, else a hash of uid@hostname)")
+      ->check(CLI::Range(1u, 0xffffffffu));
+  app.add_option("--lease", g.lease, "liveliness lease to offer [s] (default: the target's)")
+      ->check(CLI::Range(0.001, 3600.0));
+  app.add_option("--timeout", g.timeout, "for the acknowledgements [s] (default 5; with --wait 300)")
+      ->check(CLI::Range(0.001, 1e6));
+  app.add_option("--connect-timeout", g.connect_timeout, "for the target's MDL and the match [s] (default 5)")
+      ->check(CLI::Range(0.001, 1e6));
+  app.add_flag("--json", g.json, "print results as JSON");
+  app.add_flag("-v,--verbose", g.verbose, "say what was done");
+
+  std::function<int()> action;
+  bool wait = false;
+  auto add_wait = [&](CLI::App *c) { c->add_flag("--wait", wait, "wait until done (TSK-DONE)"); };
+  auto plain = [&](const char *name, const char *tag, const char *help) {
+    auto *c = app.add_subcommand(name, help);
+    c->callback([&, tag] { action = [&, tag] { return send_named(g, tag, {}, false); }; });
+    return c;
+  };
+
+  // init
+  std::string init_tcp, init_com, init_loops;
+  double init_mass = NAN;
+  auto *c_init = app.add_subcommand("init", "INIT: take the target (this host becomes its owner)");
+  c_init->add_option("--tcp", init_tcp, "TCP in the flange frame: X,Y,Z,ROLL,PITCH,YAW [mm, deg]");
+  c_init->add_option("--mass", init_mass, "tool mass [kg]")->check(CLI::Range(0.0, 20.0));
+  c_init->add_option("--com", init_com, "tool centre of mass in the flange frame: X,Y,Z [mm]");
+  c_init->add_option("--loops", init_loops, "task loops: a list of rob,fts,nav");
+  c_init->callback([&] {
+    action = [&] {
+      if (init_tcp.empty() && init_com.empty() && init_loops.empty() && std::isnan(init_mass))
+        return send_named(g, "INIT", {}, false);
+      std::vector<double> loops{init_loops.empty() ? 0.0 : static_cast<double>(loops_mask(init_loops))};
+      std::vector<double> tp(3, NAN), tr(3, NAN), mass{init_mass}, com(3, NAN);
+      if (!init_tcp.empty()) {
+        auto v = list_or_one(init_tcp, 6, "--tcp");
+        for (int i = 0; i < 3; i++) {
+          tp[static_cast<size_t>(i)] = v[static_cast<size_t>(i)] * 1e-3;
+          tr[static_cast<size_t>(i)] = v[static_cast<size_t>(i + 3)] * kDeg;
+        }
+      }
+      if (!init_com.empty()) com = scaled(list_or_one(init_com, 3, "--com"), 1e-3);
+      return send_named(g, "INIT_CFG",
+                        {nv("loops", loops), nv("tcp_p", tp), nv("tcp_rpy", tr), nv("mass", mass), nv("com", com)},
+                        false);
+    };
+  });
+
+  // start
+  std::string start_loops;
+  auto *c_start = app.add_subcommand("start", "START: enter RUNNING (optionally with these task loops)");
+  c_start->add_option("--loops", start_loops, "task loops: a list of rob,fts,nav");
+  c_start->callback([&] {
+    action = [&] {
+      if (start_loops.empty()) return send_named(g, "START", {}, false);
+      std::vector<double> loops{static_cast<double>(loops_mask(start_loops))};
+      return send_named(g, "START_CFG", {nv("loops", loops)}, false);
+    };
+  });
+
+  plain("stop", "STOP", "STOP: leave RUNNING for WAIT (motion ramps, brakes on)");
+  plain("exit", "EXIT", "EXIT: finish everything and terminate the target");
+  plain("abort", "ABORT", "ABORT: cancel the running operation (ramp to zero, hold)");
+  plain("reset", "RESET", "RESET: clear a latched fault (in WAIT)");
+
+  // unlock
+  std::vector<std::string> unlock_args;
+  auto *c_unlock = app.add_subcommand("unlock", "UNLOCK: release all brakes; 'lock' applies them; or J1..J6 (1/0)");
+  c_unlock->add_option("ARGS", unlock_args, "nothing (release all), lock, or six values 1 release / 0 apply");
+  c_unlock->callback([&] {
+    action = [&] {
+      std::vector<double> rel(6, 1.0);
+      if (unlock_args.size() == 1 && unlock_args[0] == "lock") {
+        rel.assign(6, 0.0);
+      } else if (unlock_args.size() == 6) {
+        for (size_t i = 0; i < 6; i++) {
+          if (unlock_args[i] != "0" && unlock_args[i] != "1")
+            throw CLI::ValidationError("unlock", "per-joint values are 0 (apply) or 1 (release)");
+          rel[i] = unlock_args[i] == "1" ? 1.0 : 0.0;
+        }
+      } else if (!unlock_args.empty()) {
+        throw CLI::ValidationError("unlock", "expected nothing, 'lock', or six values 0/1");
+      }
+      return send_named(g, "UNLOCK", {nv("release", rel)}, false);
+    };
+  });
+
+  // get
+  std::string get_var;
+  auto *c_get = app.add_subcommand("get", "GET: read joints | tcp | state | wrench | timing");
+  c_get->add_option("VAR", get_var, "joints, tcp, state, wrench or timing")->required();
+  c_get->callback([&] { action = [&] { return do_get(g, get_var); }; });
+
+  // set
+  std::string set_var;
+  std::vector<std::string> set_args;
+  auto *c_set = app.add_subcommand("set", "SET: ik dls|adjoint | tcp X Y Z ROLL PITCH YAW [mm, deg] | "
+                                          "tool MASS_KG COMX COMY COMZ [mm]");
+  c_set->add_option("VAR", set_var, "ik, tcp or tool")->required();
+  c_set->add_option("VALUES", set_args, "the values");
+  c_set->callback([&] {
+    action = [&] {
+      if (set_var == "ik") {
+        if (set_args.size() != 1 || (set_args[0] != "dls" && set_args[0] != "adjoint"))
+          throw CLI::ValidationError("set ik", "expected dls or adjoint");
+        std::vector<double> ik{set_args[0] == "adjoint" ? 1.0 : 0.0};
+        return send_named(g, "SET_IK", {nv("ik", ik)}, false);
+      }
+      if (set_var == "tcp") {
+        auto v = numbers(set_args, 6, "set tcp");
+        std::vector<double> p{v[0] * 1e-3, v[1] * 1e-3, v[2] * 1e-3}, r{v[3] * kDeg, v[4] * kDeg, v[5] * kDeg};
+        return send_named(g, "SET_TCP", {nv("p", p), nv("rpy", r)}, false);
+      }
+      if (set_var == "tool") {
+        auto v = numbers(set_args, 4, "set tool");
+        std::vector<double> mass{v[0]}, com{v[1] * 1e-3, v[2] * 1e-3, v[3] * 1e-3};
+        return send_named(g, "SET_TOOL", {nv("mass", mass), nv("com", com)}, false);
+      }
+      throw CLI::ValidationError("set", "VAR is ik, tcp or tool");
+    };
+  });
+
+  // jvel / cvel
+  std::vector<std::string> vel_args;
+  double vel_for = 0, vel_rate = 50;
+  std::string cvel_frame = "base";
+  auto *c_jvel = app.add_subcommand("jvel", "JVEL: joint velocities QD1..QD6 [deg/s]");
+  c_jvel->add_option("QD", vel_args, "six joint velocities [deg/s]")->required();
+  c_jvel->add_option("--for", vel_for, "keep sending the set point for S seconds, then zero [s]")
+      ->check(CLI::Range(0.0, 1e6));
+  c_jvel->add_option("--rate", vel_rate, "set points per second while --for runs (default 50)")
+      ->check(CLI::Range(1.0, 1000.0));
+  c_jvel->callback([&] {
+    action = [&] {
+      auto qd = scaled(numbers(vel_args, 6, "jvel"), kDeg);
+      std::vector<double> zero(6, 0.0);
+      return stream(g, "JVEL", {nv("qd", qd)}, {nv("qd", zero)}, vel_for, vel_rate);
+    };
+  });
+  auto *c_cvel = app.add_subcommand("cvel", "CVEL: TCP velocity VX VY VZ [mm/s] WX WY WZ [deg/s]");
+  c_cvel->add_option("TWIST", vel_args, "VX VY VZ [mm/s] WX WY WZ [deg/s]")->required();
+  c_cvel->add_option("--frame", cvel_frame, "base or tcp (default base)")->check(CLI::IsMember({"base", "tcp"}));
+  c_cvel->add_option("--for", vel_for, "keep sending the set point for S seconds, then zero [s]")
+      ->check(CLI::Range(0.0, 1e6));
+  c_cvel->add_option("--rate", vel_rate, "set points per second while --for runs (default 50)")
+      ->check(CLI::Range(1.0, 1000.0));
+  std::vector<double> cv_v, cv_w, cv_frame, cv_zero3(3, 0.0);
+  c_cvel->callback([&] {
+    action = [&] {
+      auto t = numbers(vel_args, 6, "cvel");
+      cv_v = {t[0] * 1e-3, t[1] * 1e-3, t[2] * 1e-3};
+      cv_w = {t[3] * kDeg, t[4] * kDeg, t[5] * kDeg};
+      cv_frame = {cvel_frame == "tcp" ? 1.0 : 0.0};
+      return stream(g, "CVEL", {nv("v", cv_v), nv("w", cv_w), nv("frame", cv_frame)},
+                    {nv("v", cv_zero3), nv("w", cv_zero3), nv("frame", cv_frame)}, vel_for, vel_rate);
+    };
+  });
+
+  // ptp
+  std::vector<std::string> ptp_args;
+  std::string ptp_vmax, ptp_amax;
+  auto *c_ptp = app.add_subcommand("ptp", "PTP: joint point-to-point to Q1..Q6 [deg]");
+  c_ptp->add_option("Q", ptp_args, "six joint angles [deg]")->required();
+  c_ptp->add_option("--vmax", ptp_vmax, "joint speed limit [deg/s]: one value or six, comma-separated");
+  c_ptp->add_option("--amax", ptp_amax, "joint acceleration limit [deg/s^2]: one value or six");
+  add_wait(c_ptp);
+  c_ptp->callback([&] {
+    action = [&] {
+      auto q = scaled(numbers(ptp_args, 6, "ptp"), kDeg);
+      if (ptp_vmax.empty() != ptp_amax.empty())
+        throw CLI::ValidationError("ptp", "give both --vmax and --amax, or neither");
+      if (ptp_vmax.empty()) return send_named(g, "PTP_Q", {nv("q", q)}, wait);
+      auto vm = scaled(list_or_one(ptp_vmax, 6, "--vmax"), kDeg);
+      auto am = scaled(list_or_one(ptp_amax, 6, "--amax"), kDeg);
+      return send_named(g, "PTP_QVA", {nv("q", q), nv("vmax", vm), nv("amax", am)}, wait);
+    };
+  });
+
+  // lin
+  std::vector<std::string> lin_args;
+  bool lin_matrix = false;
+  auto *c_lin = app.add_subcommand("lin", "LIN: straight line to X Y Z [mm] ROLL PITCH YAW [deg], base frame");
+  c_lin->add_option("POSE", lin_args, "X Y Z ROLL PITCH YAW; with --matrix X Y Z R11 .. R33")->required();
+  c_lin->add_flag("--matrix", lin_matrix, "the orientation as a rotation matrix (row-major), not rpy");
+  add_wait(c_lin);
+  c_lin->callback([&] {
+    action = [&] {
+      auto v = numbers(lin_args, lin_matrix ? 12 : 6, "lin");
+      std::vector<double> p{v[0] * 1e-3, v[1] * 1e-3, v[2] * 1e-3};
+      if (lin_matrix) {
+        std::vector<double> R(v.begin() + 3, v.end());
+        return send_named(g, "LIN_R", {nv("p", p), nv("R", R)}, wait);
+      }
+      std::vector<double> rpy{v[3] * kDeg, v[4] * kDeg, v[5] * kDeg};
+      return send_named(g, "LIN_RPY", {nv("p", p), nv("rpy", rpy)}, wait);
+    };
+  });
+
+  // gvf / trk
+  std::string gvf_spec;
+  auto *c_gvf = app.add_subcommand("gvf", "GVF: a guidance virtual fixture, its fields by name as the target's MDL\n"
+                                          "has them (`modicas mdl`); SI units; unset fields 0, target_R identity");
+  c_gvf->add_option("--spec", gvf_spec, "a JSON object, e.g. '{\"trans\":2,\"l\":[1,0,0,0,0,0]}'");
+  add_wait(c_gvf);
+  c_gvf->callback([&] { action = [&] { return do_gvf(g, gvf_spec, wait); }; });
+  auto *c_trk = app.add_subcommand("trk", "TRK: patient tracking (not available in this build)");
+  add_wait(c_trk);
+  c_trk->callback([&] { action = [&] { return send_named(g, "TRK", {}, wait); }; });
+
+  // monitor / record / run / mdl
+  double mon_rate = 10, mon_duration = 0;
+  long mon_count = 0;
+  auto *c_mon = app.add_subcommand("monitor", "a live status line: state, sub-state, joints, TCP, wrench, faults");
+  c_mon->add_option("--rate", mon_rate, "lines per second (default 10)")->check(CLI::Range(0.1, 1000.0));
+  c_mon->add_option("--count", mon_count, "stop after N lines")->check(CLI::Range(0L, 1000000000L));
+  c_mon->add_option("--duration", mon_duration, "stop after S seconds")->check(CLI::Range(0.0, 1e9));
+  c_mon->callback([&] { action = [&] { return do_monitor(g, mon_rate, mon_count, mon_duration); }; });
+
+  std::string rec_out;
+  double rec_duration = 0;
+  long rec_count = 0;
+  bool rec_best_effort = false;
+  auto *c_rec = app.add_subcommand("record", "record telemetry to CSV (one row per TCL-ROB packet, SI units)");
+  c_rec->add_option("--out", rec_out, "the CSV file")->required();
+  c_rec->add_option("--duration", rec_duration, "stop after S seconds (default: at Ctrl-C)")->check(CLI::Range(0.0, 1e9));
+  c_rec->add_option("--count", rec_count, "stop after N rows")->check(CLI::Range(0L, 1000000000L));
+  c_rec->add_flag("--best-effort", rec_best_effort, "best-effort instead of reliable delivery");
+  c_rec->callback([&] { action = [&] { return do_record(g, rec_out, rec_duration, rec_count, rec_best_effort); }; });
+
+  std::string run_file;
+  auto *c_run = app.add_subcommand("run", "run a script: one command per line in scenario syntax without WHEN\n"
+                                          "(docs/scenario.md; 'wait' waits for TSK-DONE), or 'sleep SECONDS'");
+  c_run->add_option("FILE", run_file, "the script")->required();
+  c_run->callback([&] { action = [&] { return do_run(g, run_file); }; });
+
+  auto *c_mdl = app.add_subcommand("mdl", "print the target's Meta Data List (command instances and types)");
+  c_mdl->callback([&] { action = [&] { return do_mdl(g); }; });
+
+  try {
+    app.parse(argc, argv);
+    return action ? action() : kExitUsage;
+  } catch (const CLI::CallForHelp &e) {
+    return app.exit(e) == 0 ? kExitDone : kExitUsage;
+  } catch (const CLI::CallForAllHelp &e) {
+    return app.exit(e) == 0 ? kExitDone : kExitUsage;
+  } catch (const CLI::ParseError &e) {
+    app.exit(e);
+    return kExitUsage;
+  }
+}

@@ -1,0 +1,178 @@
+# mk/dds.mk - the command protocol and its Cyclone DDS transport (issue 4;
+# docs/protocol.md): IDL generation (idlc), libmodicas (CSM, DRM), the
+# `modicas` CLI, proto_tool (docs, golden vectors, fuzz seeds), the DDS
+# tests, the libFuzzer harness and the comm benchmark.
+#
+#   make protocol-doc      rewrite the generated section of docs/protocol.md
+#   make protocol-golden   rewrite tests/golden/protocol.golden
+#   make protocol-corpus   rewrite the fuzz seeds in tests/fuzz/corpus/
+# (the only targets here that write outside build/: they regenerate
+# checked-in files after proto/commands.def changed; `make test` fails
+# until they are current).
+#
+# The firmware sources in firmware/comm/ come in through FW_SRC; what they
+# need from here is the generated IDL code (inside libmodicas_fw.a) and
+# -lddsc (FW_LIBS, used by LINK_ALL when a program is linked).
+
+DDS_GEN      := $(BUILD)/gen
+DDS_IDL      := proto/modicas_dds.idl
+DDS_GEN_C    := $(DDS_GEN)/modicas_dds.c
+DDS_GEN_H    := $(DDS_GEN)/modicas_dds.h
+DDS_GEN_OBJ  := $(OBJ)/gen/modicas_dds.o
+DDS_GEN_AOBJ := $(ASANOBJ)/gen/modicas_dds.o
+DDS_LIBS     := -lddsc
+
+FW_LIBS += $(DDS_LIBS)
+
+# Tests and the benchmark set CYCLONEDDS_URI themselves: loopback only, no
+# multicast, unicast discovery to localhost (tests/dds/loopback_uri.h).
+
+$(DDS_GEN_C) $(DDS_GEN_H) &: $(DDS_IDL)
+	@mkdir -p $(DDS_GEN)
+	idlc -o $(DDS_GEN) $<
+
+$(DDS_GEN_OBJ): $(DDS_GEN_C) $(DDS_GEN_H)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -I$(DDS_GEN) -c $< -o $@
+
+$(DDS_GEN_AOBJ): $(DDS_GEN_C) $(DDS_GEN_H)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(SANFLAGS) -I$(DDS_GEN) -c $< -o $@
+
+$(FW_LIB): $(DDS_GEN_OBJ)
+$(BUILD)/lib/libmodicas_fw_asan.a: $(DDS_GEN_AOBJ)
+
+DDS_FW_OBJ := $(OBJ)/firmware/comm/comm_dds.o $(ASANOBJ)/firmware/comm/comm_dds.o
+$(DDS_FW_OBJ): $(DDS_GEN_H)
+$(DDS_FW_OBJ): CPPFLAGS += -I$(DDS_GEN)
+
+# ---- libmodicas (host, C) ---------------------------------------------------------
+MODLIB_SRC := $(wildcard host_tools/lib/*.c)
+MODLIB_OBJ := $(MODLIB_SRC:%.c=$(OBJ)/%.o)
+MODLIB     := $(BUILD)/lib/libmodicas.a
+
+$(MODLIB_OBJ): $(DDS_GEN_H)
+$(MODLIB_OBJ): CPPFLAGS += -I$(DDS_GEN) -Ihost_tools/lib
+
+$(MODLIB): $(MODLIB_OBJ)
+	@mkdir -p $(@D)
+	$(AR) rcs $@ $^
+
+# The host links the firmware's pure code only (protocol, scenario syntax,
+# names); the linker takes just those objects from the archives.
+HOST_LINK = $(MODLIB) $(FW_LIB) $(KIN_LIB) $(DDS_LIBS) -lpthread -lm
+
+# ---- the modicas CLI (C++17, CLI11, nlohmann-json) -----------------------------
+CLI_SRC := $(wildcard host_tools/modicas/*.cpp)
+CLI_OBJ := $(CLI_SRC:%.cpp=$(OBJ)/%.o)
+$(CLI_OBJ): CPPFLAGS += -Ihost_tools/lib
+
+$(BIN)/modicas: $(CLI_OBJ) $(MODLIB) $(FW_LIB) $(KIN_LIB)
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS) -o $@ $(CLI_OBJ) $(HOST_LINK)
+
+# ---- proto_tool ---------------------------------------------------------------------
+$(BIN)/proto_tool: $(OBJ)/proto/proto_tool.o $(FW_LIB) $(KIN_LIB)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -o $@ $< $(FW_LIB) $(KIN_LIB) -lm
+
+.PHONY: protocol-doc protocol-golden protocol-corpus dds-test fuzz-test bench-comm
+
+protocol-doc: $(BIN)/proto_tool
+	$(BIN)/proto_tool doc > $(BUILD)/protocol-doc.md
+	awk -v gen=$(BUILD)/protocol-doc.md '/<!-- END proto_tool doc -->/{skip=0} !skip{print} \
+	  /<!-- BEGIN proto_tool doc -->/{while ((getline l < gen) > 0) print l; skip=1}' \
+	  docs/protocol.md > $(BUILD)/protocol.md.new
+	mv $(BUILD)/protocol.md.new docs/protocol.md
+
+protocol-golden: $(BIN)/proto_tool
+	@mkdir -p tests/golden
+	$(BIN)/proto_tool golden > tests/golden/protocol.golden
+
+protocol-corpus: $(BIN)/proto_tool
+	rm -rf tests/fuzz/corpus
+	mkdir -p tests/fuzz/corpus
+	$(BIN)/proto_tool corpus tests/fuzz/corpus
+
+# ---- DDS tests (own binary: they need Cyclone and spawn the programs) -------------
+DDST_SRC := $(wildcard tests/dds/*.cpp)
+DDST_OBJ := $(DDST_SRC:%.cpp=$(OBJ)/%.o)
+$(DDST_OBJ): $(DDS_GEN_H)
+$(DDST_OBJ): CPPFLAGS += -I$(DDS_GEN) -Ihost_tools/lib -DMODICAS_BIN_DIR=\"$(CURDIR)/$(BIN)\"
+
+$(BIN)/dds_tests: $(DDST_OBJ) $(MODLIB) $(ALL_LIBS)
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS) -o $@ $(DDST_OBJ) $(MODLIB) $(call LINK_ALL,$(ALL_LIBS)) $(GTEST_LIBS)
+
+dds-test: $(BIN)/dds_tests $(BIN)/modicasd $(BIN)/modicas $(BIN)/proto_tool
+	@echo "== protocol: docs/protocol.md and the golden vectors match proto/commands.def =="
+	$(BIN)/proto_tool doc > $(BUILD)/protocol-doc.md
+	awk '/<!-- END proto_tool doc -->/{f=0} f{print} /<!-- BEGIN proto_tool doc -->/{f=1}' docs/protocol.md \
+	  | diff -u - $(BUILD)/protocol-doc.md || { echo "docs/protocol.md is stale: make protocol-doc"; exit 1; }
+	$(BIN)/proto_tool golden | diff -u tests/golden/protocol.golden - \
+	  || { echo "encoder bytes differ from tests/golden/protocol.golden"; exit 1; }
+	@echo "== DDS: target and hosts over loopback (in-process and end to end) =="
+	$(BIN)/dds_tests --gtest_brief=1
+
+# The in-process DDS tests (target end, libmodicas) again under ASan + UBSan.
+MODLIB_AOBJ := $(MODLIB_SRC:%.c=$(ASANOBJ)/%.o)
+DDST_AOBJ   := $(DDST_SRC:%.cpp=$(ASANOBJ)/%.o)
+$(MODLIB_AOBJ) $(DDST_AOBJ): $(DDS_GEN_H)
+$(MODLIB_AOBJ): CPPFLAGS += -I$(DDS_GEN) -Ihost_tools/lib
+$(DDST_AOBJ): CPPFLAGS += -I$(DDS_GEN) -Ihost_tools/lib -DMODICAS_BIN_DIR=\"$(CURDIR)/$(BIN)\"
+
+$(BIN)/dds_tests_asan: $(DDST_AOBJ) $(MODLIB_AOBJ) $(ALL_LIBS_ASAN)
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS) $(SANFLAGS) -o $@ $(DDST_AOBJ) $(MODLIB_AOBJ) $(call LINK_ALL,$(ALL_LIBS_ASAN)) $(GTEST_LIBS)
+
+.PHONY: dds-asan
+dds-asan: $(BIN)/dds_tests_asan
+	@echo "== DDS in-process tests under AddressSanitizer + UndefinedBehaviorSanitizer =="
+	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  $(BIN)/dds_tests_asan --gtest_brief=1 --gtest_filter='DdsInproc.*'
+
+# ---- fuzzing the decoders (libFuzzer, clang, ASan + UBSan), bounded in time --------
+FUZZ_CC    ?= clang
+FUZZ_TIME  ?= 30
+FUZZ_FLAGS := -std=c11 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
+              -D_GNU_SOURCE -Ifirmware -Ihal -Iproto
+FUZZ_SRC   := tests/fuzz/fuzz_proto.c firmware/comm/proto.c firmware/core/command.c \
+              firmware/kin/kin_quat.c firmware/kin/kin_math.c
+FUZZ_HDR   := $(wildcard firmware/comm/*.h firmware/core/*.h firmware/kin/*.h firmware/vf/*.h) \
+              proto/commands.def
+
+$(BIN)/fuzz_proto: $(FUZZ_SRC) $(FUZZ_HDR)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_FLAGS) -o $@ $(FUZZ_SRC) -lm
+
+fuzz-test: $(BIN)/fuzz_proto
+	@echo "== fuzzing the protocol decoders for $(FUZZ_TIME) s (libFuzzer, ASan, UBSan) =="
+	rm -rf $(BUILD)/fuzz && mkdir -p $(BUILD)/fuzz/corpus
+	cp tests/fuzz/corpus/* tests/fuzz/regress/* $(BUILD)/fuzz/corpus/
+	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  $(BIN)/fuzz_proto -max_total_time=$(FUZZ_TIME) -timeout=10 -rss_limit_mb=2048 \
+	  -print_final_stats=1 -artifact_prefix=$(BUILD)/fuzz/ $(BUILD)/fuzz/corpus 2>&1 | tail -n 25; \
+	  test $${PIPESTATUS[0]} -eq 0
+
+# ---- benchmark -------------------------------------------------------------------------
+$(OBJ)/bench/bench_comm.o: $(DDS_GEN_H)
+$(OBJ)/bench/bench_comm.o: CPPFLAGS += -I$(DDS_GEN) -Ihost_tools/lib -Itests/dds
+
+$(BIN)/bench_comm: $(OBJ)/bench/bench_comm.o $(MODLIB) $(ALL_LIBS)
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS) -o $@ $< $(MODLIB) $(call LINK_ALL,$(ALL_LIBS))
+
+BENCH_COMM_TEL_S ?= 60
+bench-comm: $(BIN)/bench_comm $(BIN)/modicasd
+	@mkdir -p $(BUILD)/bench
+	$(BIN)/bench_comm --modicasd $(BIN)/modicasd --out $(BUILD)/bench/comm.json \
+	  --commands 5000 --telemetry-s $(BENCH_COMM_TEL_S)
+
+DDS_PROGRAMS := $(BIN)/modicas $(BIN)/proto_tool $(BIN)/dds_tests $(BIN)/bench_comm
+PROGRAMS    += $(DDS_PROGRAMS)
+# `all` and `bench-run` took their prerequisites when the Makefile was read,
+# before this fragment: add ours to them directly.
+all: $(DDS_PROGRAMS)
+bench-run: bench-comm
+TEST_STEPS  += dds-test dds-asan fuzz-test
+BENCH_STEPS += bench-comm

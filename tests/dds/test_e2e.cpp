@@ -1,0 +1,324 @@
+// test_e2e.cpp - end to end over DDS loopback with the real programs:
+// `modicasd --hal mujoco --clock sim --pace 1` and the `modicas` CLI
+// (issue 4, section 4): init, start, unlock, ptp --wait, lin --wait, get of
+// the joint vector, stop, exit; a second host refused; the host killed
+// during a JVEL: the arm stops within the lease plus one cycle.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <atomic>
+#include <cmath>
+#include <fstream>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+extern "C" {
+#include "core/runtime.h"
+#include "libmodicas.h"
+}
+
+#include "dds_env.hpp"
+
+using json = nlohmann::json;
+using dds_test::bin;
+using dds_test::run;
+
+namespace {
+
+const int kEnv = (dds_test::loopback_env(), 0);
+
+// modicasd in the background on its own domain.
+struct Daemon {
+  dds_test::Proc p;
+  unsigned domain;
+  Daemon(unsigned d, const std::vector<std::string> &extra = {}) : domain(d) {
+    std::vector<std::string> argv = {bin("modicasd"), "--hal", "mujoco", "--clock", "sim", "--pace", "1",
+                                     "--domain", std::to_string(d), "-v"};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    EXPECT_TRUE(p.start(argv, "modicasd_" + std::to_string(d)));
+  }
+  ~Daemon() {
+    if (p.running()) {
+      p.signal(SIGTERM);
+      p.wait(10);
+    }
+  }
+};
+
+std::vector<std::string> cli(unsigned domain, std::vector<std::string> args) {
+  std::vector<std::string> v = {bin("modicas"), "--domain", std::to_string(domain)};
+  v.insert(v.end(), args.begin(), args.end());
+  return v;
+}
+
+json parse(const std::string &s) {
+  try {
+    return json::parse(s);
+  } catch (...) {
+    return json();
+  }
+}
+
+TEST(E2E, TheCliDrivesModicasdThroughAProcedure) {
+  const unsigned D = 71;
+  Daemon d(D);
+  auto m = [&](std::vector<std::string> a, double timeout = 60) { return run(cli(D, a), timeout); };
+
+  auto r = m({"init", "--json"});
+  ASSERT_EQ(r.code, 0) << r.out << r.err << d.p.err();
+  EXPECT_EQ(parse(r.out)["result"], "done");
+  r = m({"get", "state", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(parse(r.out)["state"], "WAIT");
+  ASSERT_EQ(m({"start"}).code, 0);
+  ASSERT_EQ(m({"unlock"}).code, 0);
+
+  // PTP and wait: TSK-DONE; the joint vector is the target.
+  r = m({"ptp", "0", "20", "80", "0", "60", "0", "--wait", "--json"});
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  json j = parse(r.out);
+  EXPECT_EQ(j["result"], "done");
+  EXPECT_EQ(j["task"], "TSK-DONE");
+  r = m({"get", "joints", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  j = parse(r.out);
+  ASSERT_TRUE(j.is_object()) << r.out;
+  ASSERT_EQ(j.size(), 1u) << "exactly {\"q_deg\":[6 numbers]}: " << r.out;
+  ASSERT_TRUE(j["q_deg"].is_array());
+  ASSERT_EQ(j["q_deg"].size(), 6u);
+  const double want[6] = {0, 20, 80, 0, 60, 0};
+  for (int i = 0; i < 6; i++) EXPECT_NEAR(j["q_deg"][i].get<double>(), want[i], 0.1) << r.out;
+
+  // The TCP, then LIN 30 mm back and 20 mm up with the same orientation.
+  r = m({"get", "tcp", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  j = parse(r.out);
+  ASSERT_EQ(j.size(), 2u) << "exactly {\"p_mm\":[x,y,z],\"rpy_deg\":[r,p,y]}: " << r.out;
+  ASSERT_EQ(j["p_mm"].size(), 3u);
+  ASSERT_EQ(j["rpy_deg"].size(), 3u);
+  std::vector<double> p = j["p_mm"], rpy = j["rpy_deg"];
+  std::vector<double> goal = {p[0], p[1] - 30, p[2] + 20};
+  auto num = [](double x) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.4f", x);
+    return std::string(b);
+  };
+  r = m({"lin", num(goal[0]), num(goal[1]), num(goal[2]), num(rpy[0]), num(rpy[1]), num(rpy[2]), "--wait", "--json"});
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_EQ(parse(r.out)["task"], "TSK-DONE");
+  r = m({"get", "tcp", "--json"});
+  j = parse(r.out);
+  for (int i = 0; i < 3; i++) EXPECT_NEAR(j["p_mm"][i].get<double>(), goal[static_cast<size_t>(i)], 0.5) << r.out;
+
+  // A second host: refused, nothing changes; it may read.
+  r = m({"--host-id", "2", "ptp", "0", "0", "90", "0", "0", "0", "--json"});
+  EXPECT_EQ(r.code, 1) << r.out << r.err;
+  j = parse(r.out);
+  EXPECT_EQ(j["result"], "refused");
+  EXPECT_EQ(j["code"], "NOT_OWNER");
+  r = m({"--host-id", "2", "stop"});
+  EXPECT_EQ(r.code, 1);
+  r = m({"--host-id", "2", "get", "state", "--json"});
+  ASSERT_EQ(r.code, 0);
+  EXPECT_EQ(parse(r.out)["state"], "RUNNING");
+  r = m({"get", "joints", "--json"});
+  j = parse(r.out);
+  EXPECT_NEAR(j["q_deg"][2].get<double>(), 80, 5) << "the second host's PTP did not run: " << r.out;
+
+  // Refusals and usage: exit codes 1 and 2.
+  r = m({"ptp", "200", "0", "90", "0", "0", "0", "--json"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(parse(r.out)["code"], "JOINT_LIMIT") << r.out;
+  EXPECT_EQ(m({"ptp", "1", "2", "3"}).code, 2);
+  EXPECT_EQ(m({"get", "nothing"}).code, 2);
+  EXPECT_EQ(m({"frobnicate"}).code, 2);
+  r = m({"gvf", "--json"});  // an all-zero fixture: refused either way
+  EXPECT_EQ(r.code, 1) << r.out << r.err;
+  r = m({"trk", "--json"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(parse(r.out)["code"], "NOT_AVAILABLE") << r.out;
+  EXPECT_EQ(m({"ptp", "--help"}).code, 0);
+
+  // A script: scenario syntax without WHEN.
+  std::string script = dds_test::tmpdir() + "/e2e.run";
+  {
+    std::ofstream f(script);
+    f << "# the same procedure as lines\nGET joints\nPTP 0 25 85 0 60 0 wait\nsleep 0.05\nGET state\n";
+  }
+  r = m({"run", script, "--json"});
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("PTP_Q"), std::string::npos) << r.out;
+  {
+    std::ofstream f(script);
+    f << "GET joints\nWIGGLE 3\n";
+  }
+  r = m({"run", script});
+  EXPECT_EQ(r.code, 2) << "a script with an error runs nothing";
+  EXPECT_NE(r.err.find(":2:"), std::string::npos) << r.err;
+
+  // monitor and record
+  r = m({"monitor", "--count", "3", "--rate", "20", "--json"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  {
+    std::istringstream ss(r.out);
+    std::string line;
+    int lines = 0;
+    while (std::getline(ss, line)) {
+      json l = parse(line);
+      EXPECT_EQ(l["state"], "RUNNING") << line;
+      EXPECT_EQ(l["q_deg"].size(), 6u);
+      EXPECT_TRUE(l.contains("f_n") && l.contains("faults") && l.contains("p_mm") && l.contains("substate"));
+      lines++;
+    }
+    EXPECT_EQ(lines, 3);
+  }
+  std::string csv = dds_test::tmpdir() + "/e2e.csv";
+  r = m({"record", "--out", csv, "--count", "200"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  {
+    std::ifstream f(csv);
+    std::string header, row;
+    std::getline(f, header);
+    EXPECT_NE(header.find("q1_rad"), std::string::npos) << header;
+    EXPECT_NE(header.find("fts_f1_n"), std::string::npos) << header;
+    int rows = 0;
+    long prev = -1, gaps = 0;
+    while (std::getline(f, row)) {
+      std::istringstream rs(row);
+      std::string a, b, c, tick;
+      std::getline(rs, a, ',');
+      std::getline(rs, b, ',');
+      std::getline(rs, c, ',');
+      std::getline(rs, tick, ',');
+      long t = std::stol(tick);
+      if (prev >= 0 && t != prev + 1) gaps++;
+      prev = t;
+      rows++;
+    }
+    EXPECT_EQ(rows, 200);
+    EXPECT_EQ(gaps, 0) << "a reliable recording has every cycle";
+  }
+
+  ASSERT_EQ(m({"stop"}).code, 0);
+  r = m({"get", "state", "--json"});
+  EXPECT_EQ(parse(r.out)["state"], "WAIT") << r.out;
+  ASSERT_EQ(m({"exit"}).code, 0);
+  EXPECT_EQ(d.p.wait(10), 0) << d.p.err();
+  // Nobody there any more: exit code 3.
+  r = m({"--connect-timeout", "0.3", "get", "joints"});
+  EXPECT_EQ(r.code, 3);
+}
+
+// The host killed while it streams JVEL: its Command writer's liveliness
+// lease expires, the target latches FAULT_HOST_LOST and the arm ramps to
+// zero. The set-point timeout is made long (3 s), so that only the lease
+// can explain a stop within lease + one cycle.
+TEST(E2E, AHostKilledDuringJvelStopsTheArmWithinTheLease) {
+  const unsigned D = 72;
+  const double lease = 0.3, dt = 0.001;
+  std::string ini = dds_test::tmpdir() + "/e2e_lease.ini";
+  {
+    std::ofstream f(ini);
+    f << "[control]\ncmd_timeout_s = 3.0\n";
+  }
+  Daemon d(D, {"--config", ini, "--host-lease", "0.3"});
+  auto m = [&](std::vector<std::string> a) { return run(cli(D, a), 30); };
+  ASSERT_EQ(m({"init"}).code, 0) << d.p.err();
+  ASSERT_EQ(m({"start"}).code, 0);
+  ASSERT_EQ(m({"unlock"}).code, 0);
+
+  // Watch the telemetry from here (reliable: every cycle).
+  modicas_options o;
+  modicas_options_default(&o);
+  o.domain = D;
+  o.commands = 0;
+  modicas_client *watch = nullptr;
+  char e[512];
+  ASSERT_EQ(modicas_open(&o, &watch, e, sizeof e), MODICAS_OK) << e;
+  struct Sample {
+    double t_host, qd0, qd_cmd0;
+    uint32_t faults;
+    int state;
+  };
+  struct Log {
+    std::mutex mu;
+    std::vector<Sample> s;
+  } log;
+  ASSERT_EQ(modicas_drm_start(
+                watch, 1, 0,
+                [](void *u, const modicas_tel *t) {
+                  if (t->loop != 0) return;
+                  int n;
+                  auto *lg = static_cast<Log *>(u);
+                  Sample s{t->host_time, modicas_tel_get(t, "qd", &n)[0], modicas_tel_get(t, "qd_cmd", &n)[0],
+                           static_cast<uint32_t>(modicas_tel_get(t, "faults", &n)[0]),
+                           static_cast<int>(modicas_tel_get(t, "state", &n)[0])};
+                  std::lock_guard<std::mutex> g(lg->mu);
+                  lg->s.push_back(s);
+                },
+                &log, e, sizeof e),
+            MODICAS_OK)
+      << e;
+
+  dds_test::Proc host;
+  ASSERT_TRUE(host.start(cli(D, {"jvel", "5", "0", "0", "0", "0", "0", "--for", "60"}), "jvel_host"));
+  // Until the arm moves at 5 deg/s, then a while longer.
+  const double v = 5 * M_PI / 180;
+  double t_moving = 0;
+  for (int i = 0; i < 500 && t_moving == 0; i++) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    std::lock_guard<std::mutex> g(log.mu);
+    if (!log.s.empty() && std::fabs(log.s.back().qd0 - v) < 1e-3) t_moving = log.s.back().t_host;
+  }
+  ASSERT_GT(t_moving, 0) << "the arm never reached the JVEL set point: " << host.err() << d.p.err();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const double t_kill = modicas_now();
+  host.signal(SIGKILL);
+  EXPECT_EQ(host.wait(5), 128 + SIGKILL);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  modicas_drm_stop(watch);
+  modicas_close(watch);
+
+  double t_fault = 0, t_ramp = 0, t_still = 0;
+  int state_after = -1;
+  {
+    std::lock_guard<std::mutex> g(log.mu);
+    for (const auto &s : log.s) {
+      if (s.t_host < t_kill) {
+        EXPECT_EQ(s.faults & FAULT_HOST_LOST, 0u);
+        continue;
+      }
+      if (!t_fault && (s.faults & FAULT_HOST_LOST)) t_fault = s.t_host;
+      if (!t_ramp && s.qd_cmd0 < v - 1e-6) t_ramp = s.t_host;
+      if (!t_still && t_ramp && std::fabs(s.qd0) < 1e-3) t_still = s.t_host;
+      state_after = s.state;
+    }
+  }
+  ASSERT_GT(t_fault, 0) << "no FAULT_HOST_LOST after the kill: " << d.p.err();
+  ASSERT_GT(t_ramp, 0);
+  ASSERT_GT(t_still, 0) << "the arm did not stop";
+  std::printf("[ lease %.3f s ] host lost seen %.1f ms after the kill, ramp from %.1f ms, stands at %.1f ms\n",
+              lease, (t_fault - t_kill) * 1e3, (t_ramp - t_kill) * 1e3, (t_still - t_kill) * 1e3);
+  // Cyclone declares the writer lost at most `lease` after its last
+  // liveliness assertion (before the kill); the CPM hands that to the cycle
+  // that follows. 10 ms of allowance for scheduling on a loaded machine and
+  // the telemetry's way back to this process.
+  EXPECT_LE(t_fault - t_kill, lease + dt + 0.010);
+  EXPECT_LE(t_ramp - t_kill, lease + dt + 0.010) << "the ramp starts with the fault";
+  // The ramp: 5 deg/s at 100 deg/s^2 takes 50 ms.
+  EXPECT_LE(t_still - t_kill, lease + dt + 0.010 + 0.060);
+  EXPECT_EQ(state_after, SYS_WAIT) << "a fault leaves RUNNING with the brakes on";
+  // The fault is latched and told: START refused until RESET.
+  auto r = m({"start", "--json"});
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_EQ(parse(r.out)["code"], "FAULT_ACTIVE") << r.out;
+  EXPECT_EQ(m({"reset"}).code, 0);
+  EXPECT_EQ(m({"start"}).code, 0);
+  EXPECT_EQ(m({"exit"}).code, 0);
+  EXPECT_EQ(d.p.wait(10), 0) << d.p.err();
+}
+
+}  // namespace

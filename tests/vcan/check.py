@@ -1,0 +1,280 @@
+#!/usr/bin/env python3
+"""check.py - the verdict on one vcan test run: reads what modicasd and
+pa10-sim left in a run directory (telemetry CSV, acknowledgement log,
+stderr of both, a candump -L capture, modicasd's exit code) and checks the
+expectations given on the command line. Prints one line per check; exit
+status 0 if all hold, 1 otherwise.
+
+  check.py DIR [--exit N] [--no-fault] [--fault NAMES --inject-t T --within S]
+           [--reaction brakes|ramp] [--reset-fails-at T] [--reset-ok-at T]
+           [--final-q DEG,..x6 --tol DEG] [--log REGEX]... [--cycles]
+           [--after-exit] [--sync-period S] [--missing-tpdo NODE:N]
+           [--fd] [--tpdo-node-gap NODE]
+
+Times are executive time [s] (tick x period). Fault NAMES as in
+firmware/core/runtime.h (DRIVE, DRIVE_WATCHDOG, HAL_READ, HAL_WRITE, FTS,
+FATAL, ...), joined with '|'.
+"""
+import argparse
+import csv
+import math
+import os
+import re
+import sys
+
+FAULT_BITS = {
+    "DRIVE": 1 << 0, "DRIVE_WATCHDOG": 1 << 1, "HAL_READ": 1 << 2, "HAL_WRITE": 1 << 3,
+    "SAFETY": 1 << 4, "FTS": 1 << 5, "NAV": 1 << 6, "OVERRUN": 1 << 7, "HOST_LOST": 1 << 8,
+    "TASK": 1 << 9, "FATAL": 1 << 31,
+}
+SYS_WAIT, SYS_RUNNING, SYS_EXIT = 2, 3, 4
+HAL_DRV_BRAKE_ON = 1 << 1
+
+failures = []
+
+
+def ok(cond, what):
+    print(("  ok    " if cond else "  FAIL  ") + what)
+    if not cond:
+        failures.append(what)
+    return cond
+
+
+def read_tel(path):
+    rows = []
+    if not os.path.exists(path):
+        return rows
+    with open(path) as f:
+        for r in csv.DictReader(f):
+            rows.append({
+                "tick": int(r["tick"]), "t": float(r["time_s"]), "state": int(r["state"]),
+                "brakes": int(r["brakes_released"]), "servo": int(r["servo_on"]),
+                "faults": int(r["faults"], 16), "drive_bits": int(r["drive_bits"], 16),
+                "q": [float(r["q%d_rad" % i]) for i in range(1, 7)],
+                "qdcmd": [float(r["qdcmd%d_rad_s" % i]) for i in range(1, 7)],
+                "tcp": [float(r["tcp_%s_m" % c]) for c in "xyz"],
+            })
+    return rows
+
+
+def read_acks(path):
+    acks = []
+    if not os.path.exists(path):
+        return acks
+    pat = re.compile(r't=([\d.]+) seq=(\d+) (\S+) (\S+)(?: code=(\S+))?')
+    with open(path) as f:
+        for line in f:
+            m = pat.match(line)
+            if m:
+                acks.append({"t": float(m.group(1)), "seq": int(m.group(2)), "kind": m.group(3),
+                             "cmd": m.group(4), "code": m.group(5) or "", "line": line.strip()})
+    return acks
+
+
+def read_candump(path):
+    """[(t, id, len, is_fd, data_hex, is_err)]"""
+    frames = []
+    if not os.path.exists(path):
+        return frames
+    pat = re.compile(r'\((\d+\.\d+)\)\s+(\S+)\s+([0-9A-Fa-f]+)#(#?)([0-9A-Fa-fR]*)')
+    with open(path) as f:
+        for line in f:
+            m = pat.match(line.strip())
+            if not m:
+                continue
+            t = float(m.group(1))
+            cid = int(m.group(3), 16)
+            fd = m.group(4) == "#"
+            data = m.group(5)
+            if fd:
+                data = data[1:]  # the flags nibble
+            err = len(m.group(3)) == 8 and (cid & 0x20000000) != 0
+            frames.append((t, cid & 0x1FFFFFFF if err else cid, len(data) // 2, fd, data, err))
+    return frames
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("dir")
+    ap.add_argument("--exit", type=int)
+    ap.add_argument("--no-fault", action="store_true")
+    ap.add_argument("--fault")
+    ap.add_argument("--inject-t", type=float)
+    ap.add_argument("--within", type=float)
+    ap.add_argument("--reaction", choices=["brakes", "ramp"])
+    ap.add_argument("--reset-fails-at", type=float, action="append", default=[])
+    ap.add_argument("--reset-ok-at", type=float, action="append", default=[])
+    ap.add_argument("--final-q")
+    ap.add_argument("--tol", type=float, default=0.05)
+    ap.add_argument("--final-tcp")
+    ap.add_argument("--tol-mm", type=float, default=0.5)
+    ap.add_argument("--fatal-within", type=float)
+    ap.add_argument("--log", action="append", default=[])
+    ap.add_argument("--sim-log", action="append", default=[])
+    ap.add_argument("--cycles", action="store_true", help="one SYNC, one RPDO and one TPDO per drive per cycle")
+    ap.add_argument("--after-exit", action="store_true", help="only heartbeats after the master's last frame")
+    ap.add_argument("--sync-period", type=float)
+    ap.add_argument("--missing-tpdo", action="append", default=[], help="NODE:N TPDOs of NODE missing")
+    ap.add_argument("--fd", action="store_true", help="PDOs are CAN FD frames (group RPDO)")
+    ap.add_argument("--period", type=float, default=0.004)
+    a = ap.parse_args()
+
+    d = a.dir
+    tel = read_tel(os.path.join(d, "tel.csv"))
+    acks = read_acks(os.path.join(d, "acks.log"))
+    err = open(os.path.join(d, "modicasd.err")).read() if os.path.exists(os.path.join(d, "modicasd.err")) else ""
+    simlog = open(os.path.join(d, "sim.log")).read() if os.path.exists(os.path.join(d, "sim.log")) else ""
+    rc = int(open(os.path.join(d, "rc")).read().strip()) if os.path.exists(os.path.join(d, "rc")) else None
+    frames = read_candump(os.path.join(d, "candump.log"))
+
+    if a.exit is not None:
+        ok(rc == a.exit, "modicasd exit code %s (expected %d)" % (rc, a.exit))
+    if a.no_fault:
+        worst = max((r["faults"] for r in tel), default=0)
+        ok(len(tel) > 0 and worst == 0, "no fault in %d telemetry rows (max faults 0x%x)" % (len(tel), worst))
+    for pat in a.log:
+        ok(re.search(pat, err) is not None, "modicasd/pa10_can said /%s/" % pat)
+    for pat in a.sim_log:
+        ok(re.search(pat, simlog) is not None, "pa10-sim said /%s/" % pat)
+
+    if a.fault:
+        want = 0
+        for n in a.fault.split("|"):
+            want |= FAULT_BITS[n]
+        first = next((r for r in tel if r["faults"] & want), None)
+        if ok(first is not None, "fault %s raised" % a.fault) and a.inject_t is not None:
+            lat = first["t"] - a.inject_t
+            ok(-1e-9 <= lat <= a.within + 1e-9,
+               "fault %s detected %.3f s after the injection at %.3f s (limit %.3f s)"
+               % (a.fault, lat, a.inject_t, a.within))
+            i = tel.index(first)
+            if a.reaction == "brakes":
+                r = tel[i]
+                ok(r["brakes"] == 0 and r["state"] != SYS_RUNNING,
+                   "reaction: brakes applied and RUNNING left in the detection cycle (state %d, brakes 0x%02x)"
+                   % (r["state"], r["brakes"]))
+                nxt = tel[i + 1] if i + 1 < len(tel) else r
+                ok(nxt["servo"] == 0, "servos off the cycle after")
+            elif a.reaction == "ramp":
+                before = tel[i - 1] if i > 0 else tel[i]
+                speed0 = max(abs(x) for x in before["qdcmd"])
+                j = i
+                while j < len(tel) and tel[j]["state"] == SYS_RUNNING:
+                    j += 1
+                ramp = tel[i:j]
+                ok(speed0 > 1e-3, "moving when the fault came (|qd_cmd| %.3f rad/s)" % speed0)
+                ok(len(ramp) >= 3, "reaction: ramp in RUNNING for %d cycles before the brakes" % len(ramp))
+                if ramp:
+                    speeds = [max(abs(x) for x in r["qdcmd"]) for r in ramp]
+                    ok(all(speeds[k + 1] <= speeds[k] + 1e-9 for k in range(len(speeds) - 1)),
+                       "set points decrease monotonically during the ramp")
+                    ok(speeds[-1] < 0.2 * max(speed0, 1e-9) + 1e-3, "ramp ends near standstill (%.4f rad/s)" % speeds[-1])
+                    ok(all(r["brakes"] == 0x3f for r in ramp), "brakes stay released during the ramp")
+                if j < len(tel):
+                    ok(tel[j]["brakes"] == 0, "brakes applied when the ramp ends")
+
+    for t in a.reset_fails_at:
+        hit = [x for x in acks if x["cmd"] == "RESET" and abs(x["t"] - t) < 0.02 and x["kind"] == "CMD-FAIL"]
+        ok(bool(hit), "RESET at %.3f s refused" % t)
+    for t in a.reset_ok_at:
+        hit = [x for x in acks if x["cmd"] == "RESET" and abs(x["t"] - t) < 0.02 and x["kind"] == "CMD-DONE"]
+        ok(bool(hit), "RESET at %.3f s accepted" % t)
+
+    if a.final_q:
+        want = [float(x) for x in a.final_q.split(",")]
+        if ok(len(tel) > 0, "telemetry present"):
+            got = [math.degrees(x) for x in tel[-1]["q"]]
+            dev = max(abs(g - w) for g, w in zip(got, want))
+            ok(dev <= a.tol, "final joints within %.3f deg of the target (largest deviation %.4f deg)" % (a.tol, dev))
+
+    if a.final_tcp:
+        want = [float(x) for x in a.final_tcp.split(",")]
+        if ok(len(tel) > 0, "telemetry present"):
+            got = [1000.0 * x for x in tel[-1]["tcp"]]
+            dev = max(abs(g - w) for g, w in zip(got, want))
+            ok(dev <= a.tol_mm, "final TCP within %.2f mm of the target (deviation %.3f mm)" % (a.tol_mm, dev))
+
+    if a.fatal_within is not None and a.inject_t is not None:
+        first = next((r for r in tel if r["faults"] & FAULT_BITS["FATAL"]), None)
+        if ok(first is not None, "fault FATAL raised"):
+            lat = first["t"] - a.inject_t
+            ok(lat <= a.fatal_within + 1e-9, "FATAL %.3f s after the injection (limit %.3f s)" % (lat, a.fatal_within))
+            ok(tel[-1]["state"] == SYS_EXIT, "the run ended in EXIT")
+
+    if a.cycles or a.after_exit or a.sync_period or a.missing_tpdo or a.fd:
+        check_bus(a, frames, tel)
+
+    print("%s: %s" % (os.path.basename(d.rstrip("/")), "PASS" if not failures else "FAIL (%d)" % len(failures)))
+    return 0 if not failures else 1
+
+
+def check_bus(a, frames, tel):
+    data = [f for f in frames if not f[5]]
+    syncs = [i for i, f in enumerate(data) if f[1] == 0x080]
+    if not ok(len(syncs) >= 3, "candump: %d SYNC frames" % len(syncs)):
+        return
+    cycles = len(tel)
+    if cycles:
+        # the runtime's cycles plus the one in hal_close
+        # one per cycle, then the servo-off write(s) of EXIT and hal_close's own
+        ok(cycles + 1 <= len(syncs) <= cycles + 3,
+           "one SYNC per control cycle (%d SYNCs, %d cycles + the close)" % (len(syncs), cycles))
+        ctr = [int(data[i][4][:2], 16) for i in syncs]
+        ok(all(ctr[k + 1] == (ctr[k] % 240) + 1 for k in range(len(ctr) - 1)),
+           "SYNC counters consecutive 1..240, none lost")
+    missing = {}
+    for spec in a.missing_tpdo:
+        n, c = spec.split(":")
+        missing[int(n)] = int(c)
+    if a.cycles:
+        bad_rpdo = bad_tpdo = 0
+        tpdo_count = {n: 0 for n in range(1, 7)}
+        # between SYNC k and SYNC k+1: the drives' answers to SYNC k and the
+        # set points for cycle k+1 (sent just before SYNC k+1)
+        # the cycles' SYNCs only: the ones of EXIT and the close follow each
+        # other without a read in between
+        last_k = min(len(syncs) - 1, cycles - 1 if cycles else len(syncs) - 1)
+        for k in range(last_k):
+            seg = data[syncs[k] + 1:syncs[k + 1]]
+            for n in range(1, 7):
+                if a.fd:
+                    r = sum(1 for f in seg if f[1] == 0x200 and f[2] == 48 and f[3])
+                else:
+                    r = sum(1 for f in seg if f[1] == 0x200 + n and f[2] == 8)
+                t = sum(1 for f in seg if f[1] == 0x180 + n)
+                tpdo_count[n] += t
+                if r != 1:
+                    bad_rpdo += 1
+                if t != 1 and n not in missing:
+                    bad_tpdo += 1
+        ok(bad_rpdo == 0, "exactly one RPDO per drive per cycle (%d exceptions)" % bad_rpdo)
+        ok(bad_tpdo == 0, "exactly one TPDO per drive per cycle (%d exceptions)" % bad_tpdo)
+        for n, c in missing.items():
+            lost = last_k - tpdo_count[n]
+            ok(lost == c, "node %d: %d TPDOs missing (expected %d)" % (n, lost, c))
+        ft = sum(1 for f in data[syncs[0]:syncs[last_k]] if f[1] in (0x190, 0x290))
+        want_ft = (1 if a.fd else 2) * last_k
+        ok(ft == want_ft, "FT sensor: %d TPDOs per cycle (%d frames)" % (1 if a.fd else 2, ft))
+    if a.fd:
+        pdos = [f for f in data if 0x180 <= f[1] < 0x300]
+        ok(all(f[3] for f in pdos), "every PDO is a CAN FD frame")
+        ok(any(f[1] == 0x190 and f[2] == 16 for f in pdos), "FT sensor: one 16-byte TPDO")
+    if a.sync_period:
+        per = sorted(data[syncs[k + 1]][0] - data[syncs[k]][0] for k in range(len(syncs) - 1))
+        med = per[len(per) // 2]
+        ok(abs(med - a.sync_period) <= 0.1 * a.sync_period,
+           "SYNC period median %.6f s (nominal %.6f s)" % (med, a.sync_period))
+    if a.after_exit:
+        master = [i for i, f in enumerate(data) if f[1] in (0x000, 0x080) or 0x200 <= f[1] < 0x280 or 0x600 <= f[1] < 0x680]
+        last = master[-1]
+        ok(data[last][1] == 0x000 and data[last][4].startswith("80"),
+           "the master's last frame is NMT enter pre-operational")
+        after = data[last + 1:]
+        others = [f for f in after if not (0x700 < f[1] <= 0x77F)]
+        ok(len(others) == 0, "after EXIT only heartbeats (%d heartbeats, %d other frames)" % (len(after) - len(others), len(others)))
+        hb_states = {f[4][:2] for f in after if 0x700 < f[1] <= 0x77F}
+        ok(len(after) > 0 and hb_states <= {"7F"}, "the nodes report pre-operational (%s)" % sorted(hb_states))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# run_vm.sh - boots a Debian kernel with virtme-ng (TCG, no KVM), runs the
+# vcan tests (MODE test) or the CAN benchmark (MODE bench) inside it, and
+# brings the result back: the VM's exit status AND a status file written by
+# the VM into a shared directory must both say PASS.
+#
+#   bash tests/vcan/run_vm.sh test|bench BUILD_DIR
+#   VCAN_CASES='ptp_lockstep fault_emcy' bash tests/vcan/run_vm.sh test build
+#
+# Results: BUILD_DIR/vcan-MODE/ (log, status, cases/NAME/ with the
+# telemetry, acks, stderr of both programs, candump capture, checks).
+# See DEVELOPERS.md, "vcan tests in a VM".
+set -uo pipefail
+
+mode=${1:-}
+build=${2:-build}
+case "$mode" in
+  test|bench) ;;
+  *) echo "usage: run_vm.sh test|bench BUILD_DIR" >&2; exit 2 ;;
+esac
+root=$(pwd)
+build=$(realpath "$build")
+out="$build/vcan-$mode"
+rm -rf "$out"
+mkdir -p "$out"
+
+# The Debian kernel from linux-image-amd64; never a hard-coded version.
+kernel=$(ls -1 /boot/vmlinuz-*-amd64 2>/dev/null | sort -V | tail -n 1)
+if [ -z "$kernel" ]; then
+  echo "run_vm.sh: no /boot/vmlinuz-*-amd64 (install linux-image-amd64: make deps)" >&2
+  exit 1
+fi
+if ! command -v vng >/dev/null 2>&1; then
+  echo "run_vm.sh: vng (virtme-ng) not found (make deps installs it from PyPI)" >&2
+  exit 1
+fi
+
+echo "run_vm.sh: booting $(basename "$kernel") under TCG (KVM off), results in $out"
+t0=$(date +%s)
+timeout "${VCAN_VM_TIMEOUT:-900}" vng --run "$kernel" --disable-kvm --memory 1G --cpus 2 \
+  --rwdir="$out" \
+  --exec "VCAN_CASES='${VCAN_CASES:-}' bash $root/tests/vcan/in_vm.sh $mode $root $build $out"
+rc=$?
+t1=$(date +%s)
+status=$(cat "$out/status" 2>/dev/null || true)
+echo
+echo "run_vm.sh: VM exit status $rc, status file: '${status:-missing}', $((t1 - t0)) s including boot"
+if [ "$rc" -ne 0 ] || [ "${status%% *}" != "PASS" ]; then
+  echo "run_vm.sh: FAILED (see $out/log and $out/cases/)" >&2
+  exit 1
+fi
+exit 0
