@@ -34,6 +34,7 @@ if [ $rc -ne 0 ]; then
   echo "demo: modicasd ended with exit code $rc" >&2
   exit $rc
 fi
-/usr/bin/python3 "$ROOT/scripts/report_demo.py" "$OUT/telemetry.csv" "$OUT/acks.log" "$OUT"
+/usr/bin/python3 "$ROOT/scripts/report_demo.py" "$OUT/telemetry.csv" "$OUT/acks.log" "$OUT" \
+    "$ROOT/scenarios/demo.scn"
 echo
 echo "results in $OUT/: report.md, summary.json, telemetry.csv, acks.log, arm.png, joints.png, tcp.png, tcp_xy.png"

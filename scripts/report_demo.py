@@ -5,7 +5,7 @@ Reads the telemetry CSV (SI units) and the acknowledgement log of a run,
 writes summary.json, report.md and PNG plots into the output folder, and
 prints a short table. Millimetres and degrees in everything it writes.
 
-usage: report_demo.py TELEMETRY.csv ACKS.log OUTDIR [--arm arm.png]
+usage: report_demo.py TELEMETRY.csv ACKS.log OUTDIR [SCENARIO]
 """
 import csv
 import json
@@ -72,6 +72,37 @@ def main():
     out.mkdir(parents=True, exist_ok=True)
     t = [float(r["time_s"]) for r in rows]
 
+    # the scenario's command lines, by sequence number (for the labels)
+    labels = {}
+    if len(sys.argv) > 4:
+        seq = 0
+        for line in Path(sys.argv[4]).read_text().splitlines():
+            line = line.split("#")[0].split()
+            if len(line) < 2 or line[1] in ("HAND", "HOST", "FAULT"):
+                continue
+            seq += 1
+            labels[seq] = " ".join(line[1:3])
+
+    # guidance: from each GVF's CMD-DONE to the next command's CMD-DONE
+    starts = sorted((a["t"], a["seq"], a["cmd"]) for a in acks if a["kind"] == "CMD-DONE")
+    fixtures = []
+    for i, (t0, seq, cmd) in enumerate(starts):
+        if cmd != "GVF":
+            continue
+        t1 = starts[i + 1][0] if i + 1 < len(starts) else 1e9
+        seg = [r for r in rows if t0 <= float(r["time_s"]) < t1 and r["substate"] == "7"]
+        if not seg:
+            continue
+        p0 = [float(seg[0][k]) for k in ("tcp_x_m", "tcp_y_m", "tcp_z_m")]
+        p1 = [float(seg[-1][k]) for k in ("tcp_x_m", "tcp_y_m", "tcp_z_m")]
+        fixtures.append({
+            "seq": seq, "fixture": labels.get(seq, "GVF"), "start_s": t0,
+            "duration_s": round(float(seg[-1]["time_s"]) - t0, 3),
+            "max_deviation_mm": round(max(float(r["vf_e_pos_m"]) for r in seg) * 1e3, 4),
+            "max_deviation_deg": round(math.degrees(max(float(r["vf_e_ori_rad"]) for r in seg)), 4),
+            "net_move_mm": round(math.dist(p0, p1) * 1e3, 1),
+        })
+
     # moves: from CMD-DONE to TSK-DONE of each waited command
     moves = []
     done = {a["seq"]: a for a in acks if a["kind"] == "TSK-DONE"}
@@ -91,6 +122,7 @@ def main():
         "final_state": STATES[int(rows[-1]["state"])] if rows else "?",
         "moves": moves,
         "largest_lin_deviation_mm": lin_dev,
+        "fixtures": fixtures,
         "refused_commands": [{"seq": a["seq"], "cmd": a["cmd"], "why": a["rest"]} for a in fails],
         "faults": faults or "none",
     }
@@ -140,6 +172,13 @@ def main():
     for m in moves:
         lines.append(f"| {m['seq']} | {m['cmd']} | {m['start_s']:.3f} | {m['duration_s']:.3f} | "
                      f"{m.get('max_line_deviation_mm', '-')} |")
+    if fixtures:
+        lines += ["", "Guidance (the simulated surgeon's hand on the handle):", "",
+                  "| seq | fixture | start [s] | duration [s] | net TCP move [mm] | "
+                  "largest deviation from the fixture [mm] / [deg] |", "|---|---|---|---|---|---|"]
+        for f in fixtures:
+            lines.append(f"| {f['seq']} | {f['fixture']} | {f['start_s']:.3f} | {f['duration_s']:.3f} | "
+                         f"{f["net_move_mm"]} | {f['max_deviation_mm']} / {f['max_deviation_deg']} |")
     lines += ["", "![arm](arm.png)", "", "![joints](joints.png)", "", "![tcp](tcp.png)", "",
               "![tcp_xy](tcp_xy.png)", ""]
     if fails:
@@ -151,9 +190,16 @@ def main():
     for m in moves:
         dev = m.get("max_line_deviation_mm", "-")
         print(f"{m['seq']:>4} {m['cmd']:<8} {m['start_s']:>10.3f} {m['duration_s']:>13.3f} {dev!s:>15}")
+    if fixtures:
+        print()
+        print(f"{'seq':>4} {'fixture':<12} {'start [s]':>10} {'duration [s]':>13} {"net move [mm]":>13} {'max dev. [mm]':>14} {'[deg]':>8}")
+        for f in fixtures:
+            print(f"{f['seq']:>4} {f['fixture']:<12} {f['start_s']:>10.3f} {f['duration_s']:>13.3f} "
+                  f"{f['travel_mm']:>12} {f['max_deviation_mm']:>14} {f['max_deviation_deg']:>8}")
     print()
     print(f"summary: {summary['simulated_time_s']} s simulated, {len(moves)} moves, "
-          f"largest LIN deviation {lin_dev:.3f} mm, refused: {len(fails)}, faults: {summary['faults']}, "
+          f"largest LIN deviation {lin_dev:.3f} mm, largest fixture deviation "
+          f"{max([f['max_deviation_mm'] for f in fixtures] or [0.0]):.3f} mm, refused: {len(fails)}, faults: {summary['faults']}, "
           f"final state {summary['final_state']}")
     return 0 if summary["final_state"] == "EXIT" and not faults and not fails else 1
 
