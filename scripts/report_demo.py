@@ -178,7 +178,7 @@ def main():
                   "largest deviation from the fixture [mm] / [deg] |", "|---|---|---|---|---|---|"]
         for f in fixtures:
             lines.append(f"| {f['seq']} | {f['fixture']} | {f['start_s']:.3f} | {f['duration_s']:.3f} | "
-                         f"{f["net_move_mm"]} | {f['max_deviation_mm']} / {f['max_deviation_deg']} |")
+                         f"{f['net_move_mm']} | {f['max_deviation_mm']} / {f['max_deviation_deg']} |")
     lines += ["", "![arm](arm.png)", "", "![joints](joints.png)", "", "![tcp](tcp.png)", "",
               "![tcp_xy](tcp_xy.png)", ""]
     if fails:
@@ -195,7 +195,7 @@ def main():
         print(f"{'seq':>4} {'fixture':<12} {'start [s]':>10} {'duration [s]':>13} {"net move [mm]":>13} {'max dev. [mm]':>14} {'[deg]':>8}")
         for f in fixtures:
             print(f"{f['seq']:>4} {f['fixture']:<12} {f['start_s']:>10.3f} {f['duration_s']:>13.3f} "
-                  f"{f['travel_mm']:>12} {f['max_deviation_mm']:>14} {f['max_deviation_deg']:>8}")
+                  f"{f['net_move_mm']:>13} {f['max_deviation_mm']:>14} {f['max_deviation_deg']:>8}")
     print()
     print(f"summary: {summary['simulated_time_s']} s simulated, {len(moves)} moves, "
           f"largest LIN deviation {lin_dev:.3f} mm, largest fixture deviation "
