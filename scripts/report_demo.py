@@ -192,7 +192,7 @@ def main():
         print(f"{m['seq']:>4} {m['cmd']:<8} {m['start_s']:>10.3f} {m['duration_s']:>13.3f} {dev!s:>15}")
     if fixtures:
         print()
-        print(f"{'seq':>4} {'fixture':<12} {'start [s]':>10} {'duration [s]':>13} {"net move [mm]":>13} {'max dev. [mm]':>14} {'[deg]':>8}")
+        print(f"{'seq':>4} {'fixture':<12} {'start [s]':>10} {'duration [s]':>13} {'net move [mm]':>13} {'max dev. [mm]':>14} {'[deg]':>8}")
         for f in fixtures:
             print(f"{f['seq']:>4} {f['fixture']:<12} {f['start_s']:>10.3f} {f['duration_s']:>13.3f} "
                   f"{f['net_move_mm']:>13} {f['max_deviation_mm']:>14} {f['max_deviation_deg']:>8}")
