@@ -234,7 +234,7 @@ int hal_nav_read(hal_instance *inst, hal_nav_frame *f);
 int hal_sim_step(hal_instance *inst, double dt);
 /* Sets the simulated hand. */
 int hal_sim_set_hand(hal_instance *inst, const hal_hand *h);
-/* The true wrench on the handle at the sensor (oracle for tests). */
+/* The hand's true wrench at the TCP, base frame [N; N m] (oracle for tests). */
 int hal_sim_true_wrench(hal_instance *inst, double w[6]);
 /* Renders the current scene to a PNG file (not real-time). */
 int hal_render_png(hal_instance *inst, const char *path, int w, int h);
