@@ -403,6 +403,14 @@ static int all_answered(pa10_data *d)
     return d->fts.fresh || lost(&d->fts);
 }
 
+static int all_answered_strict(pa10_data *d)
+{
+    for (int j = 0; j < CANP_NUM_DRIVES; j++)
+        if (!d->drive[j].fresh)
+            return 0;
+    return d->fts.fresh;
+}
+
 static void evaluate(pa10_data *d, node_link *l, uint64_t now, int is_drive)
 {
     if (d->sync_outstanding) {
@@ -974,6 +982,26 @@ static int pa10_open(hal_instance *inst, const hal_options *opt)
         l->fb.velocity = canp_rads_to_vel16(canp_vel_to_rads((int32_t)d->init_vel[j]));
         l->cw_prev = 0;
     }
+    /* the start-up cycle: servos off, brakes applied, one SYNC; every node
+     * must answer it with its TPDOs, which proves the PDO configuration
+     * before the first control cycle depends on it */
+    hal_robot_command off;
+    memset(&off, 0, sizeof(off));
+    if (send_cycle(d, &off) != 0 || !wait_until(d, all_answered_strict, PA10_CAN_SDO_TIMEOUT_MS)) {
+        for (int k = 0; k <= CANP_NUM_DRIVES; k++) {
+            node_link *l = k < CANP_NUM_DRIVES ? &d->drive[k] : &d->fts;
+            if (!l->fresh) {
+                char w[40];
+                who(l, w, sizeof(w));
+                fprintf(stderr, "pa10_can: %s: no TPDO answered the start-up SYNC within %d ms\n",
+                        w, PA10_CAN_SDO_TIMEOUT_MS);
+            }
+        }
+        can_port_close(&d->port);
+        return HAL_EIO;
+    }
+    d->sync_outstanding = 0;
+    d->cycle = 0;
     d->t0_ns = now_ns(d);
     fprintf(stderr,
             "pa10_can: %s: 7 nodes up in %.0f ms (boot-up %.0f ms, %d SDO transfers %.0f ms, "

@@ -31,6 +31,7 @@ DEB_PACKAGES=(
   iproute2            # ip link for vcan
   qemu-system-x86     # the VM that runs the vcan tests
   linux-image-amd64   # a Debian kernel with vcan for that VM
+  busybox-static      # virtme-ng's init inside that VM
   libegl1             # offscreen rendering (EGL, surfaceless)
   libegl-dev
   libgl-dev

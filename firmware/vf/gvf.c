@@ -181,13 +181,14 @@ static int limit_twist(kin_vec3 *v, kin_vec3 *w, double vmax, double wmax)
 }
 
 /* The block's constraints plus, under manual compensation, the approach
- * to the fixture (5.23): n = e_V / |e_V|, d = |e_V|. */
+ * to the fixture (5.23): n = e_V / |e_V|, d = |e_V|. Not for a volume: its
+ * e_V is the way back through the wall, and inside it the tool is free. */
 static int constraints(const vf_block *b, vf_active act, double mu_e, vf_constraint *c)
 {
     int n = b->n_con;
     memcpy(c, b->con, (size_t)n * sizeof *c);
     double en = kin_v3_norm(&b->e_v);
-    if (act == VF_ACTIVE_MANUAL && en > 0.0 && n < VF_MAX_CON + 1) {
+    if (act == VF_ACTIVE_MANUAL && !b->volume && en > 0.0 && n < VF_MAX_CON + 1) {
         vf_constraint *a = &c[n++];
         memset(a, 0, sizeof *a);
         a->geom = VF_G_FIXED;
@@ -228,11 +229,20 @@ int gvf_step(gvf_state *s, const ctl_params *p, const gvf_params *gp, const ctl_
         rc = CTL_E_NOT_FINITE;
         goto out;
     }
+    if (!fk) {
+        rc = CTL_E_INVAL;
+        goto out;
+    }
     if (switches == 0) { /* 1. let go: the arm stands where it is */
         s->overload = 0;
+        s->released = 1;
         s->x_prev = zero6;
         inf.flags |= GVF_I_HOLD;
         goto out;
+    }
+    if (s->released) { /* gripped again: the speed ramps up as after a start */
+        s->released = 0;
+        s->t_set = t;
     }
     kin_vec3 f = { { wrench_tcp[0], wrench_tcp[1], wrench_tcp[2] } };
     kin_vec3 tau = { { wrench_tcp[3], wrench_tcp[4], wrench_tcp[5] } };

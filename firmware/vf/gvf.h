@@ -28,7 +28,8 @@
  *      part left after the boundaries follows the chord to the point the
  *      curve reaches in one period (no outward drift on curved paths)
  *   8. + k_V e_V (5.22) in blocks whose compensation is autonomous
- *   9. after a start or switch (gvf_start/gvf_set): for t_blend the speed
+ *   9. after a start, a switch (gvf_start/gvf_set) or a new press of the
+ *      enabling switch after a release: for t_blend the speed
  *      may rise at most at a_blend (alpha_blend) per second - one common
  *      factor <= 1 on the twist, so the DIRECTION is the new fixture's from
  *      the first cycle. (Slewing the twist vector instead would keep the
@@ -68,7 +69,8 @@
  * gvf_start/gvf_set/gvf_step inside. No globals, heap or I/O.
  * Cost per step: one fixture evaluation, one inverse (DLS or adjoint), a
  * few us; a spline fixture adds its closest-point search (a few us);
- * gvf_start/gvf_set of a spline build its arc-length table (tens of us).
+ * gvf_start/gvf_set of a spline build its arc-length table (about 130 us
+ * for 32 points, once per switch; docs/fixtures.md has the measurements).
  */
 #ifndef MODICAS_GVF_H
 #define MODICAS_GVF_H
@@ -150,6 +152,7 @@ typedef struct {
     vf_fixture fix;        /* the active fixture (about 12 KB with a spline table) */
     int active;            /* started */
     int overload;          /* latched until the switches are released */
+    int released;          /* the switches were released: the next press blends */
     double t_set;          /* controller time of the last start/set [s] */
     kin_vec6 x_prev;       /* last commanded twist */
 } gvf_state;

@@ -43,7 +43,8 @@
  *   vf_fixture_init() --> READY --vf_fixture_eval()--> READY (s^ updated)
  *
  * Costs: a cycle's evaluation is O(1) except the spline search (a few us).
- * vf_fixture_init builds a spline's arc-length table (tens of us).
+ * vf_fixture_init builds a spline's arc-length table (about 130 us for 32
+ * points).
  */
 #ifndef MODICAS_VF_FIXTURE_H
 #define MODICAS_VF_FIXTURE_H

@@ -151,7 +151,7 @@ int vf_spline_init(vf_spline *s, const double (*pts)[3], int n)
                     hi = u;
                 else
                     lo = u > lo ? u : lo;
-                if (fabs(F) < 1e-13)
+                if (fabs(F) < 1e-12 * s->L + 1e-15)
                     break;
                 double sp = speed_u(s, u);
                 double un = u - F / sp;

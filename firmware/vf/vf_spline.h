@@ -41,7 +41,7 @@
  * Tangent (5.29): l_tan = Q'(u) / |Q'(u)|. Error (5.30): p(s^) - p_TCP.
  *
  * No heap: vf_spline is about 11 KB and lives in the caller's state.
- * vf_spline_init costs about 30-60 us for 32 points (the arc-length
+ * vf_spline_init costs about 130 us for 32 points (the arc-length
  * table); a closest-point search a few microseconds.
  */
 #ifndef MODICAS_VF_SPLINE_H
@@ -80,8 +80,7 @@ typedef struct {
  * Builds the curve and its arc-length table. Returns KIN_OK, or KIN_EINVAL
  * (n out of range, non-finite point, consecutive points closer than
  * VF_SPLINE_MIN_GAP, or a cusp: |Q'| below 1 % of the segment's chord
- * somewhere). s untouched on error... except that it may be partly written:
- * do not use it after an error.
+ * somewhere). After an error s may be partly written and must not be used.
  */
 int vf_spline_init(vf_spline *s, const double (*pts)[3], int n);
 

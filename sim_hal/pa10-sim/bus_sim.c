@@ -133,6 +133,9 @@ int bus_sim_open(bus_sim *b, const bus_sim_options *o, const fi_event *ev, int n
         say(b, "%s: answers a wrong identity (0x1018:2)", name_of(b->ev[i].node));
     }
     b->period = DEFAULT_PERIOD;
+    for (int k = 0; k < BUS_SIM_NODES; k++)
+        b->nf[k].silent_until = b->nf[k].hb_stop_until = b->nf[k].delay_until = -FI_FOREVER;
+    b->passive_until = -FI_FOREVER;
     /* faults at drive time 0 hold from power-on (a silent node never boots) */
     for (int i = 0; i < nev; i++) {
         if (b->ev_done[i] || b->ev[i].at > 0.0)
@@ -352,6 +355,14 @@ static void on_nmt(bus_sim *b, const can_msg *m, uint64_t now_ns)
         b->syncs = 0;
         b->ndelayed = 0;
     }
+    if (cmd == CANP_NMT_START && node == 0) {
+        /* the master's start-up SYNC comes one period before its first
+         * control cycle: so that drive time = the executive's time */
+        uint32_t us = b->drive[0].base.cycle_us;
+        if (us > 0)
+            b->period = us * 1e-6;
+        b->t = -b->period;
+    }
     for (int k = 0; k < BUS_SIM_NODES; k++) {
         node_base *nb = base_of(b, k);
         if (node != 0 && node != nb->id)
@@ -448,7 +459,10 @@ void bus_sim_tick(bus_sim *b, uint64_t now_ns)
         int tripped = 0;
         for (int j = 0; j < 6; j++) {
             drive_node *d = &b->drive[j];
-            if (d->base.nmt != CANP_NMT_OPERATIONAL || d->state == CIA402_FAULT)
+            /* a drive that holds on its brake with the servo off has
+             * nothing to stop */
+            int live = d->state == CIA402_OPERATION_ENABLED || !d->brake_applied;
+            if (d->base.nmt != CANP_NMT_OPERATIONAL || d->state == CIA402_FAULT || !live)
                 continue;
             can_msg emcy;
             if (drive_node_fault(d, CANP_EMCY_RPDO_TIMEOUT, 0, &emcy))

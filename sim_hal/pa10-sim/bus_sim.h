@@ -13,12 +13,15 @@
  * before it -> hal_sim_step(period) -> TPDOs with the state after the step.
  * That is the same order as the in-process executive (read, write, step),
  * so the controller sees the same trajectory as with the plant in-process.
- * Drive time (fault schedule) = SYNCs since the last NMT reset x period.
+ * Drive time (fault schedule) runs with the SYNCs from -1 period at the NMT
+ * start (the master's start-up SYNC) on, so that the SYNC of the
+ * controller's tick k comes at drive time k x period = its executive time.
  *
  * Heartbeats run on the wall clock (liveness). Without --lockstep a drive
- * also trips (EMCY 0x8250) if no SYNC comes for sync_timeout of wall-clock
- * time: the 3-cycle watchdog counts SYNCs and would never fire for a master
- * that stopped sending them. With --lockstep the controller may run slower
+ * that could move (servo on, or brake released) also trips (EMCY 0x8250)
+ * if no SYNC comes for sync_timeout of wall-clock time: the 3-cycle
+ * watchdog counts SYNCs and would never fire for a master that stopped
+ * sending them. With --lockstep the controller may run slower
  * or faster than real time, so there is no wall-clock check.
  */
 #ifndef PA10SIM_BUS_SIM_H

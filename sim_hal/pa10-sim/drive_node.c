@@ -71,11 +71,8 @@ void drive_node_init(drive_node *d, int joint, int fd_capable)
 {
     memset(d, 0, sizeof(*d));
     d->joint = joint;
-    static const char *const names[CANP_NUM_DRIVES] = { "S1", "S2", "E1", "W1", "W2", "W3" };
-    char name[4] = { 0 };
-    memcpy(name, names[joint], 2);
     node_base_init(&d->base, d, CANP_NODE_DRIVE(joint), CANP_DRIVE_DEVICE_TYPE,
-                   CANP_DRIVE_PRODUCT, CANP_DRIVE_REVISION, 0x1000u + (uint32_t)joint, name, 1, 1,
+                   CANP_DRIVE_PRODUCT, CANP_DRIVE_REVISION, 0x1000u + (uint32_t)joint, "PA10", 1, 1,
                    fd_capable);
     node_pdo r, t[2];
     pdo_defaults(d, &r, t);

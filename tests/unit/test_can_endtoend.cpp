@@ -156,13 +156,14 @@ TEST(CanEndToEnd, EveryCycleSendsSixRpdosThenSyncAndGetsSixTpdosAndTheFtSample) 
   std::vector<size_t> syncs;
   for (size_t i = 0; i < c.log.size(); i++)
     if (c.log[i].from_master && c.log[i].m.id == CANP_COB_SYNC) syncs.push_back(i);
-  // one per cycle, then the servo-off write(s) of EXIT and hal_close's own
-  ASSERT_GE(syncs.size(), c.r.tel.size() + 1);
-  ASSERT_LE(syncs.size(), c.r.tel.size() + 3);
+  // the start-up SYNC of hal_open, one per cycle, then the servo-off
+  // write(s) of EXIT and hal_close's own
+  ASSERT_GE(syncs.size(), c.r.tel.size() + 2);
+  ASSERT_LE(syncs.size(), c.r.tel.size() + 4);
   for (size_t k = 0; k < syncs.size(); k++)
     EXPECT_EQ(c.log[syncs[k]].m.data[0], canp_sync_next((uint8_t)(k % CANP_SYNC_OVERFLOW)))
         << "SYNC counter " << k;
-  for (size_t k = 0; k + 1 < syncs.size(); k++) {
+  for (size_t k = 0; k < c.r.tel.size(); k++) {
     int rpdo[7] = {0}, tpdo[7] = {0}, fts = 0;
     for (size_t i = syncs[k] + 1; i < syncs[k + 1]; i++) {
       const can_msg &f = c.log[i].m;
@@ -225,8 +226,8 @@ TEST(CanEndToEnd, CanFdRunsOneGroupRpdoAndOneFtFrameAndTheSameMotion) {
     if (f.m.id == CANP_COB_TPDO1 + CANP_NODE_FTS && f.m.len == 16) fts16++;
     if (f.m.id == CANP_COB_TPDO2 + CANP_NODE_FTS) fts2++;
   }
-  EXPECT_GE(group, (int)c.r.tel.size() + 1);
-  EXPECT_LE(group, (int)c.r.tel.size() + 3);
+  EXPECT_GE(group, (int)c.r.tel.size() + 2);
+  EXPECT_LE(group, (int)c.r.tel.size() + 4);
   EXPECT_EQ(single, 0);
   EXPECT_GT(fts16, 0);
   EXPECT_EQ(fts2, 0);
@@ -511,7 +512,7 @@ TEST(CanFaults, AFrameThatCannotBeSentIsAWriteFaultWithARamp) {
   FakeBus b;
   ASSERT_EQ(can_test::install(b, {}, false, kDt), "");
   b.fail_sends = 1;
-  b.fail_sends_after_syncs = 250;  // one RPDO fails in cycle 250
+  b.fail_sends_after_syncs = 251;  // start-up SYNC + 250 cycles: one RPDO fails in cycle 250
   RunResult r = runScenario("pa10_can", kLongExit, [](modicas_config &c) {
     std::strcpy(c.can_iface, "vcan0");
     c.rate_hz = kRate;

@@ -98,7 +98,7 @@ TEST(CanNodeOd, IdentityDeviceTypeAndNameByExpeditedSdo) {
   EXPECT_EQ(rd(&d.base, CANP_OD_IDENTITY, 2).value, CANP_DRIVE_PRODUCT);
   can_sdo n = rd(&d.base, CANP_OD_DEVICE_NAME, 0);
   EXPECT_EQ(n.kind, CAN_SDO_UPLOAD_RSP);
-  EXPECT_EQ(n.value & 0xFFFF, (uint32_t)('E' | ('1' << 8)));
+  EXPECT_EQ(n.value, (uint32_t)('P' | ('A' << 8) | ('1' << 16) | ('0' << 24)));
   EXPECT_EQ(rd(&d.base, CANP_OD_SUPPORTED_MODES, 0).value, CANP_SUPPORTED_MODES_CSV);
 }
 

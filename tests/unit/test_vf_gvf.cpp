@@ -547,7 +547,6 @@ TEST(VfGvf, SwitchReleasedHoldsTheArm) {
 TEST(VfGvf, OverloadStopsUntilReleasedAndSensorFaultHolds) {
   Rig r(0.005);
   vf_spec s;
-  kin_pose T = r.tcp();
   vf_spec_free(&s);
   r.start(s);
   r.step(Vector3d(10, 0, 0));
@@ -575,7 +574,6 @@ TEST(VfGvf, OverloadStopsUntilReleasedAndSensorFaultHolds) {
   gvf_init(&idle);
   double w0[6] = {0};
   EXPECT_EQ(gvf_step(&idle, &r.p, &r.gp, &r.js, &F, w0, 1, 0.0, qd, nullptr), CTL_E_INVAL);
-  (void)T;
 }
 
 TEST(VfGvf, DeadBandAndSpeedLimit) {
@@ -698,7 +696,6 @@ TEST(VfGvf, SequenceLineThenConeWithoutJump) {
     g_report.add("sequence line->cone: largest speed rise per cycle", dt, rise_out * 1e3, "mm/s");
     g_report.add("sequence line->cone: largest twist change per cycle", dt, jump_out * 1e3, "mm/s");
     g_report.add("sequence cone->line: largest twist change per cycle", dt, jump_in * 1e3, "mm/s");
-    (void)rise_in;
     g_report.add("sequence: outside cone / off line", dt, std::max(cone_out, line_dev) * 1e3, "mm");
   }
 }
@@ -794,5 +791,76 @@ TEST(VfGvfSingularity, NearTheWristSingularityAlongY) {
     g_report.lines.push_back(std::string(b) + (dt < 0.002 ? " (1 kHz)" : " (200 Hz)"));
     EXPECT_LT(a.max_pos, 1e-3);
     EXPECT_GT(d.max_pos, 2.0 * a.max_pos);
+  }
+}
+
+// ---- 5.9.2.2: fixtures relative to the TCP or to the target frame -------------------
+
+TEST(VfFixture, UnitsInTheBaseTargetAndTcpFrames) {
+  Rig r(0.005);
+  kin_pose tcp = r.tcp();
+  Matrix3d Rtcp = toEigen(tcp.R);
+  Matrix3d Rtar = Eigen::AngleAxisd(0.6, Vector3d(0.3, -1, 0.2).normalized()).toRotationMatrix();
+  kin_pose T = poseAt(ev(tcp.p), Rtar);
+  const Vector3d l(0, 0.6, 0.8), a(1, 0, 0);
+  for (int frame = 0; frame < 3; frame++) {
+    vf_spec s;
+    vf_spec_axis(&s, &T, l.data(), 0.0, 0.0);
+    s.rot = VF_R_AXIS;
+    for (int i = 0; i < 3; i++) s.a[0][i] = a(i);
+    s.frame = (uint8_t)frame;
+    auto f = std::make_unique<vf_fixture>();
+    ASSERT_EQ(vf_fixture_init(f.get(), &s, &tcp, 0.0), KIN_OK);
+    vf_eval e;
+    ASSERT_EQ(vf_fixture_eval(f.get(), &tcp, &e), KIN_OK);
+    Matrix3d Rf = frame == VF_FRAME_BASE ? Matrix3d::Identity() : frame == VF_FRAME_TARGET ? Rtar : Rtcp;
+    EXPECT_LT((ev(e.pos.U.q[0]) - Rf * l).norm(), 1e-12) << frame;
+    EXPECT_LT((ev(e.ori.U.q[0]) - Rf * a).norm(), 1e-12) << frame;
+  }
+  // TCP frame: the unit turns with the tool (evaluated at a rotated TCP)
+  vf_spec s;
+  vf_spec_axis(&s, &T, l.data(), 0.0, 0.0);
+  s.frame = VF_FRAME_TCP;
+  auto f = std::make_unique<vf_fixture>();
+  ASSERT_EQ(vf_fixture_init(f.get(), &s, &tcp, 0.0), KIN_OK);
+  kin_pose turned = tcp;
+  Matrix3d Rz = Eigen::AngleAxisd(0.5, Vector3d::UnitZ()).toRotationMatrix();
+  turned.R = fromEigen(Matrix3d(Rz * Rtcp));
+  vf_eval e;
+  ASSERT_EQ(vf_fixture_eval(f.get(), &turned, &e), KIN_OK);
+  EXPECT_LT((ev(e.pos.U.q[0]) - Rz * Rtcp * l).norm(), 1e-12);
+  // VF_F_TARGET_AT_TCP: the target is the TCP pose at the start, no error
+  s.flags |= VF_F_TARGET_AT_TCP;
+  ASSERT_EQ(vf_fixture_init(f.get(), &s, &tcp, 0.0), KIN_OK);
+  ASSERT_EQ(vf_fixture_eval(f.get(), &tcp, &e), KIN_OK);
+  EXPECT_EQ(ev(e.pos.e_v).norm(), 0.0);
+  EXPECT_LT(ev(e.ori.e_v).norm(), 1e-15);
+}
+
+// ---- volumes: the error is only what lies beyond the wall -------------------------
+
+TEST(VfGvf, VolumeCompensationOnlyBeyondTheWall) {
+  for (double off : {0.004, 0.011, 0.013}) {
+    Rig r(0.005);
+    Vector3d p0 = r.pos();
+    const Vector3d l(0, 1, 0), x(1, 0, 0);
+    vf_spec s;
+    kin_pose T = poseAt(p0 - off * x, r.rot());  // the axis is off mm away along -x
+    vf_spec_tube(&s, &T, l.data(), 0.01, 0.003, 0.0, 0.0);
+    r.start(s);
+    r.run(1.5, [](const Rig &) { return Vector3d::Zero(); }, [](const Rig &) {});
+    double rho = (r.pos() - (p0 - off * x)).cross(l).norm();
+    if (off < 0.01) {
+      EXPECT_LT((r.pos() - p0).norm(), 1e-9);  // inside: nothing pulls toward the axis
+    } else if (off < 0.012) {
+      EXPECT_EQ(r.info.comp_pos, VF_ACTIVE_AUTONOMOUS);  // 1 mm beyond: kept at the wall
+      EXPECT_NEAR(rho, 0.01, 1e-5);
+    } else {
+      EXPECT_LT((r.pos() - p0).norm(), 1e-9);  // 3 mm beyond: above e_thr, waits for the hand
+      EXPECT_EQ(r.info.comp_pos, VF_ACTIVE_MANUAL);
+      r.run(0.12, [](const Rig &) { return Vector3d(-20, 0, 0); }, [](const Rig &) {});
+      rho = (r.pos() - (p0 - off * x)).cross(l).norm();
+      EXPECT_LT(rho, 0.006);  // in through the wall and on, freely
+    }
   }
 }

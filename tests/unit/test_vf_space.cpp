@@ -97,8 +97,6 @@ TEST(VfSpace, ProjectionPropertiesOf52) {
     // scale invariance: Ran(c D) = Ran(D), c != 0 (also negative)
     double c = u(rng);
     if (std::abs(c) < 0.1) c = 0.1;
-    std::mt19937_64 rng2 = rng;  // not used: rebuild from the scaled matrix
-    (void)rng2;
     kin_vec3 lin[3], ang[3];
     for (int i = 0; i < p; i++) lin[i] = kv(c * r.D.block<3, 1>(0, i));
     for (int i = 0; i < k; i++) ang[i] = kv(c * r.D.block<3, 1>(3, p + i));

@@ -93,7 +93,9 @@ def read_candump(path):
     return frames
 
 
-def main():
+def main(argv=None):
+    global failures
+    failures = []
     ap = argparse.ArgumentParser()
     ap.add_argument("dir")
     ap.add_argument("--exit", type=int)
@@ -117,7 +119,7 @@ def main():
     ap.add_argument("--missing-tpdo", action="append", default=[], help="NODE:N TPDOs of NODE missing")
     ap.add_argument("--fd", action="store_true", help="PDOs are CAN FD frames (group RPDO)")
     ap.add_argument("--period", type=float, default=0.004)
-    a = ap.parse_args()
+    a = ap.parse_args(argv)
 
     d = a.dir
     tel = read_tel(os.path.join(d, "tel.csv"))
@@ -216,12 +218,20 @@ def check_bus(a, frames, tel):
     cycles = len(tel)
     if cycles:
         # the runtime's cycles plus the one in hal_close
-        # one per cycle, then the servo-off write(s) of EXIT and hal_close's own
-        ok(cycles + 1 <= len(syncs) <= cycles + 3,
-           "one SYNC per control cycle (%d SYNCs, %d cycles + the close)" % (len(syncs), cycles))
+        # the start-up SYNC, one per cycle, then the servo-off write(s) of
+        # EXIT and hal_close's own
+        ok(cycles + 2 <= len(syncs) <= cycles + 4,
+           "one SYNC per control cycle (%d SYNCs: start-up, %d cycles, the close)" % (len(syncs), cycles))
         ctr = [int(data[i][4][:2], 16) for i in syncs]
-        ok(all(ctr[k + 1] == (ctr[k] % 240) + 1 for k in range(len(ctr) - 1)),
-           "SYNC counters consecutive 1..240, none lost")
+        n = min(len(ctr), cycles + 1)
+        ok(all(ctr[k + 1] == (ctr[k] % 240) + 1 for k in range(n - 1)),
+           "SYNC counters of the cycles consecutive 1..240, none lost")
+        # the last ones may come from another thread (--clock realtime: the
+        # main thread closes) and a capture on another CPU may list them in
+        # another order; none may be missing
+        tail = sorted(ctr[n:])
+        want = sorted(((ctr[n - 1] + i) % 240) + 1 for i in range(len(ctr) - n)) if n else []
+        ok(tail == want, "SYNC counters of the close complete (%s)" % tail)
     missing = {}
     for spec in a.missing_tpdo:
         n, c = spec.split(":")
@@ -233,7 +243,7 @@ def check_bus(a, frames, tel):
         # set points for cycle k+1 (sent just before SYNC k+1)
         # the cycles' SYNCs only: the ones of EXIT and the close follow each
         # other without a read in between
-        last_k = min(len(syncs) - 1, cycles - 1 if cycles else len(syncs) - 1)
+        last_k = min(len(syncs) - 1, cycles if cycles else len(syncs) - 1)
         for k in range(last_k):
             seg = data[syncs[k] + 1:syncs[k + 1]]
             for n in range(1, 7):
@@ -272,9 +282,46 @@ def check_bus(a, frames, tel):
         after = data[last + 1:]
         others = [f for f in after if not (0x700 < f[1] <= 0x77F)]
         ok(len(others) == 0, "after EXIT only heartbeats (%d heartbeats, %d other frames)" % (len(after) - len(others), len(others)))
-        hb_states = {f[4][:2] for f in after if 0x700 < f[1] <= 0x77F}
-        ok(len(after) > 0 and hb_states <= {"7F"}, "the nodes report pre-operational (%s)" % sorted(hb_states))
+        # a heartbeat may cross the NMT command on the bus: the last one of
+        # each node must say pre-operational
+        last_hb = {}
+        for f in after:
+            if 0x700 < f[1] <= 0x77F:
+                last_hb[f[1]] = f[4][:2]
+        ok(len(last_hb) == 7 and set(last_hb.values()) == {"7F"},
+           "every node's last heartbeat says pre-operational (%s)" % sorted(last_hb.items()))
+
+
+def batch(path):
+    """One case per line: NAME DIR CHECK-ARGS... (shell quoting). Prints each
+    verdict, then 'PASS n' or 'FAIL k of n: names' as the last line; 0 if
+    all passed. One interpreter for every case: starting Python costs
+    seconds in the VM."""
+    import shlex
+    names, failed = [], []
+    with open(path) as f:
+        for line in f:
+            if not line.strip():
+                continue
+            words = shlex.split(line)
+            name, rest = words[0], words[1:]
+            print("== check %s" % name)
+            names.append(name)
+            try:
+                rc = main(rest)
+            except Exception as e:  # a broken run must fail its case, not the batch
+                print("  FAIL  checker error: %r" % e)
+                rc = 1
+            if rc != 0:
+                failed.append(name)
+    if failed:
+        print("FAIL %d of %d: %s" % (len(failed), len(names), " ".join(failed)))
+        return 1
+    print("PASS %d" % len(names))
+    return 0 if names else 1
 
 
 if __name__ == "__main__":
+    if len(sys.argv) == 3 and sys.argv[1] == "--batch":
+        sys.exit(batch(sys.argv[2]))
     sys.exit(main())

@@ -19,7 +19,6 @@ fi
 echo "in_vm.sh: $(ip -br link show vcan0)"
 source tests/vcan/lib.sh
 case "$mode" in
-  test) source tests/vcan/cases.sh ;;
+  test) source tests/vcan/cases.sh; vcan_finish ;;
   bench) source tests/vcan/bench.sh ;;
 esac
-vcan_finish

@@ -5,14 +5,19 @@
 # One case: candump on vcan0 (error frames too), pa10-sim in the
 # background (waits until its nodes are on the bus), modicasd in the
 # foreground with --hal pa10_can --can vcan0,lockstep --clock sim --rate 250
-# plus MODICASD ARGS (later options win), then tests/vcan/check.py on what
-# they left in OUT/cases/NAME/. VCAN_CASES (space-separated names) limits
-# the run to those cases.
+# plus MODICASD ARGS (later options win). What they leave goes to the VM's
+# /tmp/vcan/NAME (a tmpfs; the shared directory is a synchronous 9p mount,
+# far too slow for a capture). vcan_finish then runs tests/vcan/check.py on
+# every case in one Python process (starting Python costs seconds under
+# TCG), writes OUT/status and copies the logs (and, of a failed case, the
+# capture and the telemetry) to OUT/cases/NAME. VCAN_CASES (names,
+# space-separated) limits the run to those cases.
 
-VCAN_PASS=0
-VCAN_FAIL=0
-VCAN_FAILED=""
 VCAN_RATE=250
+VCAN_LIST=/tmp/vcan/checks.list
+VCAN_BROKEN=""
+mkdir -p /tmp/vcan
+: > "$VCAN_LIST"
 
 vcan_wanted() {
   [ -z "${VCAN_CASES:-}" ] && return 0
@@ -31,64 +36,74 @@ vcan_start_sim() { # DIR ARGS...: pa10-sim in the background, sets SIM_PID
   # exec: $! is pa10-sim itself, not a shell around it
   eval "exec $build/bin/pa10-sim --can vcan0 -v --ready $dir/ready $*" 2> "$dir/sim.log" &
   SIM_PID=$!
-  for _ in $(seq 1 200); do
+  for _ in $(seq 1 400); do
     [ -f "$dir/ready" ] && return 0
     kill -0 "$SIM_PID" 2>/dev/null || break
     sleep 0.05
   done
   echo "  pa10-sim did not come up:"; sed 's/^/    /' "$dir/sim.log"
+  vcan_stop "$SIM_PID"
   return 1
 }
 
 vcase() {
   local name=$1 simargs=$2 mdargs=$3 scn=$4 checkargs=$5
   vcan_wanted "$name" || return 0
-  # run in the VM's own /tmp (a tmpfs): the shared directory is a
-  # synchronous 9p mount, far too slow for a capture; copied there after
   local dir="/tmp/vcan/$name"
   rm -rf "$dir"
   mkdir -p "$dir"
   local t0; t0=$(date +%s.%N)
-  echo "== vcan case $name"
   candump -L -r 8388608 "vcan0,0:0,#FFFFFFFF" > "$dir/candump.log" 2>/dev/null &
   local cd=$!
   if ! vcan_start_sim "$dir" "$simargs"; then
     vcan_stop "$cd"
-    VCAN_FAIL=$((VCAN_FAIL + 1)); VCAN_FAILED="$VCAN_FAILED $name"
+    VCAN_BROKEN="$VCAN_BROKEN $name"
     return 0
   fi
+  local t_sim; t_sim=$(date +%s.%N)
   eval "timeout 120 $build/bin/modicasd --hal pa10_can --can vcan0,lockstep --clock sim \
         --rate $VCAN_RATE --scenario tests/vcan/scn/$scn --telemetry-out $dir/tel.csv \
         --ack-log $dir/acks.log $mdargs" 2> "$dir/modicasd.err"
   echo $? > "$dir/rc"
+  local t_md; t_md=$(date +%s.%N)
   sleep 0.35 # heartbeats after EXIT belong to the capture
   vcan_stop "$SIM_PID"
   vcan_stop "$cd"
-  eval "python3 tests/vcan/check.py $dir --period $(awk "BEGIN{print 1/$VCAN_RATE}") $checkargs" > "$dir/check.txt" 2>&1
-  local v=$?
-  mkdir -p "$out/cases"
-  cp -r "$dir" "$out/cases/"
-  sed 's/^/  /' "$dir/check.txt"
+  printf '%s %s --period %s %s\n' "$name" "$dir" "$(awk "BEGIN{print 1/$VCAN_RATE}")" \
+    "$checkargs" >> "$VCAN_LIST"
+  printf '== vcan case %s: modicasd exit %s, %.1f s (pa10-sim up %.1f, modicasd %.1f)\n' \
+    "$name" "$(cat "$dir/rc")" "$(awk "BEGIN{print $(date +%s.%N) - $t0}")" \
+    "$(awk "BEGIN{print $t_sim - $t0}")" "$(awk "BEGIN{print $t_md - $t_sim}")"
   grep -h "^pa10_can: vcan0" "$dir/modicasd.err" | sed 's/^/  /'
-  local t1; t1=$(date +%s.%N)
-  printf '  (%.1f s)\n' "$(awk "BEGIN{print $t1 - $t0}")"
-  if [ $v -eq 0 ]; then
-    VCAN_PASS=$((VCAN_PASS + 1))
-  else
-    VCAN_FAIL=$((VCAN_FAIL + 1)); VCAN_FAILED="$VCAN_FAILED $name"
-    echo "  --- modicasd stderr:"; sed 's/^/    /' "$dir/modicasd.err" | tail -20
-    echo "  --- pa10-sim stderr:"; sed 's/^/    /' "$dir/sim.log" | tail -20
-  fi
 }
 
 vcan_finish() {
   echo
-  if [ "$VCAN_FAIL" -eq 0 ] && [ "$VCAN_PASS" -gt 0 ]; then
-    echo "PASS $VCAN_PASS" > "$out/status"
-    echo "in_vm.sh: all $VCAN_PASS vcan cases passed"
-    exit 0
+  echo "== checking every case (tests/vcan/check.py)"
+  python3 tests/vcan/check.py --batch "$VCAN_LIST" > /tmp/vcan/checks.txt 2>&1
+  local v=$?
+  cat /tmp/vcan/checks.txt
+  local verdict; verdict=$(tail -n 1 /tmp/vcan/checks.txt)
+  local failed=""
+  case "$verdict" in FAIL*) failed=${verdict#*: } ;; esac
+  while read -r name dir _; do
+    mkdir -p "$out/cases/$name"
+    cp "$dir/rc" "$dir/sim.log" "$dir/modicasd.err" "$dir/acks.log" "$out/cases/$name/" 2>/dev/null
+    case " $failed " in
+      *" $name "*)
+        cp "$dir/candump.log" "$dir/tel.csv" "$out/cases/$name/" 2>/dev/null
+        echo "--- $name: modicasd stderr"; sed 's/^/    /' "$dir/modicasd.err" | tail -20
+        echo "--- $name: pa10-sim stderr"; sed 's/^/    /' "$dir/sim.log" | tail -20 ;;
+    esac
+  done < "$VCAN_LIST"
+  cp /tmp/vcan/checks.txt "$out/checks.txt"
+  if [ -n "$VCAN_BROKEN" ]; then
+    echo "FAIL could not start:$VCAN_BROKEN; $verdict" > "$out/status"
+    echo "in_vm.sh: cases that could not start:$VCAN_BROKEN"
+    exit 1
   fi
-  echo "FAIL $VCAN_FAIL of $((VCAN_PASS + VCAN_FAIL)):$VCAN_FAILED" > "$out/status"
-  echo "in_vm.sh: $VCAN_FAIL of $((VCAN_PASS + VCAN_FAIL)) vcan cases FAILED:$VCAN_FAILED"
+  echo "$verdict" > "$out/status"
+  echo "in_vm.sh: $verdict"
+  [ $v -eq 0 ] && exit 0
   exit 1
 }

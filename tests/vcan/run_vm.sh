@@ -49,4 +49,9 @@ if [ "$rc" -ne 0 ] || [ "${status%% *}" != "PASS" ]; then
   echo "run_vm.sh: FAILED (see $out/log and $out/cases/)" >&2
   exit 1
 fi
+if [ "$mode" = bench ]; then
+  mkdir -p "$build/bench"
+  cp "$out/can.json" "$build/bench/can.json"
+  echo "run_vm.sh: wrote $build/bench/can.json"
+fi
 exit 0
