@@ -13,6 +13,7 @@
  */
 #include <getopt.h>
 #include <inttypes.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -90,11 +91,27 @@ static void write_stats(const char *path, const exec_stats *st, const modicas_ru
 }
 
 /* Large: the runtime holds its queues' storage. Static, not on the stack. */
+/* SIGINT/SIGTERM end the run the same way as the time limit: the executive
+ * polls this flag (the handler only sets it). The one process-wide flag,
+ * owned by main, since a signal handler has no other way to reach state. */
+static volatile sig_atomic_t stop_signalled;
+
+static void on_stop_signal(int sig)
+{
+    (void)sig;
+    stop_signalled = 1;
+}
+
 static modicas_runtime runtime;
 static scenario scen;
 
 int main(int argc, char **argv)
 {
+    struct sigaction sa;
+    memset(&sa, 0, sizeof(sa));
+    sa.sa_handler = on_stop_signal;
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
     static const struct option opts[] = {
         { "hal", required_argument, 0, 'H' },
         { "clock", required_argument, 0, 'c' },
@@ -267,7 +284,7 @@ int main(int argc, char **argv)
         }
     }
     exec_options eo = { tf, af, verbose, cfg.pace, cfg.max_time, snapshot, stats != NULL,
-                        NULL, NULL, NULL, NULL, NULL };
+                        NULL, NULL, NULL, NULL, NULL, &stop_signalled };
     static comm_dds comm; /* large (its routing table): static, not on the stack */
     if (dds) {
         if (comm_dds_open(&comm, &co, &runtime, err, sizeof(err)) != 0) {

@@ -18,12 +18,11 @@
 
 #include "kin/kin_quat.h"
 
-static volatile sig_atomic_t exec_stop_flag;
-
-static void on_signal(int sig)
+/* An external stop request (the caller's flag, e.g. set by its signal
+ * handler): the executive only reads it. */
+static int stop_requested(const exec_options *opt)
 {
-    (void)sig;
-    exec_stop_flag = 1;
+    return opt->stop != NULL && *opt->stop != 0;
 }
 
 static double now_s(void)
@@ -178,7 +177,7 @@ static int run_sim(modicas_runtime *rt, cpm *parser, const scenario *sc,
     feeder f = { sc, 0, 0.0, 0, 0, 0.0, 0 };
     double wall0 = now_s();
     int alive = 1;
-    while (alive && !exec_stop_flag) {
+    while (alive && !stop_requested(opt)) {
         double t = rt->t;
         if (t > max_time + 1e-9)
             break;
@@ -272,7 +271,7 @@ static void *rt_thread(void *arg)
     clock_gettime(CLOCK_MONOTONIC, &next);
     ts_add_ns(&next, period_ns);
     int alive = 1;
-    while (alive && !exec_stop_flag && rt->t <= c->max_time + 1e-9) {
+    while (alive && !stop_requested(c->opt) && rt->t <= c->max_time + 1e-9) {
         while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL) == EINTR) {
         }
         clock_gettime(CLOCK_MONOTONIC, &woke);
@@ -377,12 +376,6 @@ int executive_run(modicas_runtime *rt, cpm *parser, const scenario *sc,
                   const exec_options *opt, exec_stats *st)
 {
     memset(st, 0, sizeof(*st));
-    exec_stop_flag = 0;
-    struct sigaction sa;
-    memset(&sa, 0, sizeof(sa));
-    sa.sa_handler = on_signal;
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
     if (opt->telemetry_csv)
         telemetry_csv_header(opt->telemetry_csv);
     if (rt->cfg.clock == CLOCK_MODE_REALTIME)

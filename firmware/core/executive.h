@@ -18,6 +18,7 @@
 #ifndef MODICAS_EXECUTIVE_H
 #define MODICAS_EXECUTIVE_H
 
+#include <signal.h>
 #include <stdint.h>
 #include <stdio.h>
 
@@ -62,6 +63,10 @@ typedef struct {
      * may block up to timeout. */
     void (*poll)(void *user, cpm *parser, double timeout);
     void *poll_user;
+    /* Optional: the run ends (as at max_time) once *stop is non-zero. The
+     * caller owns the flag and any signal handler that sets it; the
+     * executive installs no handlers of its own. NULL: no external stop. */
+    volatile sig_atomic_t *stop;
 } exec_options;
 
 /* Runs until the runtime reaches EXIT or max_time. Returns 0 if the run

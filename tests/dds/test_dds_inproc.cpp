@@ -41,6 +41,7 @@ struct Target {
   exec_options eo{};
   std::thread th;
   std::atomic<bool> done{false};
+  volatile sig_atomic_t stop = 0;
   int rc = -99;
 
   explicit Target(unsigned domain, double lease = 0.5) {
@@ -65,17 +66,15 @@ struct Target {
     eo.user = comm.get();
     eo.poll = comm_dds_poll;
     eo.poll_user = comm.get();
+    eo.stop = &stop;
     th = std::thread([this] {
       rc = executive_run(rt.get(), &parser, sc.get(), &eo, st.get());
       done = true;
     });
   }
   ~Target() {
-    // The executive stops on SIGTERM (its handler only sets a flag).
-    for (int i = 0; i < 500 && !done; i++) {
-      pthread_kill(th.native_handle(), SIGTERM);
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
+    // The executive ends its run once the stop flag is set.
+    stop = 1;
     th.join();
     comm_dds_close(comm.get());
     runtime_close(rt.get());
