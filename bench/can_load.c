@@ -7,10 +7,16 @@
  * statistics of the cycle-marking frame (the SYNC, 0x080) from the kernel
  * time stamps: p50/p99/max of |period - median|.
  *
- *   can_load [--sync-id ID] [--fd-rate BPS]... LOGFILE
+ *   can_load [--sync-id ID] [--fd-rate BPS]... [--period S] [--skip-first N]
+ *            [--skip-last N] LOGFILE
  *
- * Cycles counted: between the first and the last SYNC of the log, so that
- * start-up (SDO, NMT) stays out of the per-cycle figures.
+ * Cycles counted: between the first and the last SYNC of the log (minus
+ * --skip-first/--skip-last SYNCs: modicasd's start-up SYNC, the SYNCs of its
+ * close), so that start-up (SDO, NMT) stays out of the per-cycle figures.
+ * Bits per cycle are those of the cyclic frames (SYNC, RPDO, TPDO);
+ * heartbeats, EMCY, SDO and NMT are background load, reported per second
+ * of capture. Jitter: |period - nominal| with --period, else |period -
+ * median|.
  * Exit codes: 0; 1 file unreadable or fewer than 3 SYNCs; 2 usage.
  */
 #include <errno.h>
@@ -115,10 +121,15 @@ int main(int argc, char **argv)
     static const struct option opts[] = {
         { "sync-id", required_argument, 0, 's' },
         { "fd-rate", required_argument, 0, 'f' },
+        { "period", required_argument, 0, 'p' },
+        { "skip-first", required_argument, 0, 'a' },
+        { "skip-last", required_argument, 0, 'z' },
         { "help", no_argument, 0, 'h' },
         { 0, 0, 0, 0 },
     };
     uint32_t sync_id = 0x080;
+    double nominal = 0;
+    long skip_first = 0, skip_last = 0;
     double fd_rates[MAX_RATES];
     int nfd = 0;
     int c;
@@ -129,8 +140,12 @@ int main(int argc, char **argv)
             if (nfd < MAX_RATES)
                 fd_rates[nfd++] = strtod(optarg, NULL);
             break;
+        case 'p': nominal = strtod(optarg, NULL); break;
+        case 'a': skip_first = strtol(optarg, NULL, 0); break;
+        case 'z': skip_last = strtol(optarg, NULL, 0); break;
         case 'h':
-            printf("usage: can_load [--sync-id ID] [--fd-rate BPS]... CANDUMP_LOG\n");
+            printf("usage: can_load [--sync-id ID] [--fd-rate BPS]... [--period S] [--skip-first N] "
+                   "[--skip-last N] CANDUMP_LOG\n");
             return 0;
         default: return 2;
         }
@@ -160,14 +175,22 @@ int main(int argc, char **argv)
         if (parse_line(line, &frames[n]) == 0)
             n++;
     fclose(in);
-    long first = -1, last = -1;
-    size_t nsync = 0;
+    size_t nall = 0;
     for (size_t i = 0; i < n; i++)
-        if (frames[i].id == sync_id) {
-            if (first < 0) first = (long)i;
-            last = (long)i;
-            nsync++;
-        }
+        if (frames[i].id == sync_id)
+            nall++;
+    long first = -1, last = -1;
+    size_t nsync = 0, seen = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (frames[i].id != sync_id)
+            continue;
+        seen++;
+        if ((long)seen <= skip_first || (long)(nall - seen) < skip_last)
+            continue;
+        if (first < 0) first = (long)i;
+        last = (long)i;
+        nsync++;
+    }
     if (nsync < 3) {
         fprintf(stderr, "can_load: %s: %zu SYNC frames (0x%03x), need at least 3\n", argv[optind],
                 nsync, sync_id);
@@ -182,9 +205,16 @@ int main(int argc, char **argv)
     double *periods = malloc(sizeof(double) * nsync);
     size_t np = 0;
     double prev = -1;
+    double bg_bits = 0;
     for (long i = first; i < last; i++) {
         const frame *f = &frames[i];
-        count[classify(f->id, sync_id)] += 1;
+        int k = classify(f->id, sync_id);
+        count[k] += 1;
+        if (k != K_SYNC && k != K_RPDO && k != K_TPDO) {
+            /* background: classic frames on either bus */
+            bg_bits += can_classic_bits(f->len > 8 ? 8 : f->len, 1);
+            continue;
+        }
         if (f->fd) {
             any_fd = 1;
             for (int r = 0; r < nfd; r++) {
@@ -222,8 +252,9 @@ int main(int argc, char **argv)
     memcpy(sorted, periods, sizeof(double) * np);
     qsort(sorted, np, sizeof(double), cmp_double);
     double median = pct(sorted, np, 0.5);
+    double ref = nominal > 0 ? nominal : median;
     for (size_t i = 0; i < np; i++)
-        sorted[i] = fabs(periods[i] - median);
+        sorted[i] = fabs(periods[i] - ref);
     qsort(sorted, np, sizeof(double), cmp_double);
 
     printf("{\"sync_id\": %u, \"cycles\": %.0f, \"frames_total\": %zu, ", sync_id, cycles, n);
@@ -234,7 +265,11 @@ int main(int argc, char **argv)
         total += count[k];
     }
     printf(", \"all\": %.4f}, ", total / cycles);
+    double span = frames[last].t - frames[first].t;
     printf("\"has_fd_frames\": %s, ", any_fd ? "true" : "false");
+    printf("\"capture_s\": %.6f, \"background\": {\"heartbeats_per_s\": %.2f, \"bits_per_s_worst\": "
+           "%.0f}, ",
+           span, span > 0 ? count[K_HB] / span : 0.0, span > 0 ? bg_bits / span : 0.0);
     printf("\"classic_1mbit\": {\"bits_per_cycle_worst\": %.1f, \"bits_per_cycle_no_stuff\": %.1f, "
            "\"load_percent_worst\": {",
            bits_classic_worst / cycles, bits_classic_plain / cycles);
@@ -254,8 +289,8 @@ int main(int argc, char **argv)
         printf("}, \"max_rate_hz_at_50_percent\": %.0f}", 0.5 / tw);
     }
     printf("], ");
-    printf("\"period_s\": {\"median\": %.9f, \"mean\": %.9f}, ", median,
-           (frames[last].t - frames[first].t) / cycles);
+    printf("\"period_s\": {\"nominal\": %.9f, \"median\": %.9f, \"mean\": %.9f}, ", nominal,
+           median, span / cycles);
     printf("\"jitter_s\": {\"p50\": %.9f, \"p99\": %.9f, \"max\": %.9f}}\n", pct(sorted, np, 0.5),
            pct(sorted, np, 0.99), np ? sorted[np - 1] : 0.0);
     free(sorted);

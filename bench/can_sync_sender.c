@@ -2,7 +2,8 @@
  * can_sync_sender - the jitter reference for the CAN benchmark: sends one
  * 1-byte frame (a SYNC with counter, COB-ID 0x080 by default) every period
  * at absolute deadlines (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME)),
- * from a SCHED_FIFO thread if allowed, and nothing else. What candump sees
+ * from a SCHED_FIFO thread if allowed, and nothing else; after a stall it
+ * skips to the next future deadline, as modicasd's executive does. What candump sees
  * of its period is the floor that modicasd's SYNC can be compared with.
  *
  *   can_sync_sender --can IFACE --rate HZ --count N [--id ID] [--priority P]
@@ -19,6 +20,15 @@
 #include <time.h>
 
 #include "can_io.h"
+
+static void ts_add(struct timespec *t, long ns)
+{
+    t->tv_nsec += ns;
+    while (t->tv_nsec >= 1000000000L) {
+        t->tv_nsec -= 1000000000L;
+        t->tv_sec++;
+    }
+}
 
 int main(int argc, char **argv)
 {
@@ -65,6 +75,7 @@ int main(int argc, char **argv)
     long period_ns = (long)(1e9 / rate + 0.5);
     struct timespec next;
     clock_gettime(CLOCK_MONOTONIC, &next);
+    ts_add(&next, period_ns);
     can_msg m;
     memset(&m, 0, sizeof(m));
     m.id = id;
@@ -72,17 +83,19 @@ int main(int argc, char **argv)
     uint8_t counter = 0;
     long errors = 0;
     for (long k = 0; k < count; k++) {
-        next.tv_nsec += period_ns;
-        while (next.tv_nsec >= 1000000000L) {
-            next.tv_nsec -= 1000000000L;
-            next.tv_sec++;
-        }
         while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL) == EINTR) {
         }
         counter = (uint8_t)(counter >= 240 ? 1 : counter + 1);
         m.data[0] = counter;
         if (can_port_send(&port, &m) != 0)
             errors++;
+        /* as modicasd's executive: the next deadline, and after a stall no
+         * burst to catch up but the next one in the future */
+        ts_add(&next, period_ns);
+        struct timespec now;
+        clock_gettime(CLOCK_MONOTONIC, &now);
+        while (now.tv_sec > next.tv_sec || (now.tv_sec == next.tv_sec && now.tv_nsec > next.tv_nsec))
+            ts_add(&next, period_ns);
     }
     can_port_close(&port);
     if (errors)

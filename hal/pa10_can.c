@@ -7,7 +7,8 @@
  *
  *   [closed] --open(): NMT reset node, boot-up of all 7 nodes, SDO
  *              configuration + identity/mode checks, NMT start, heartbeats
- *              say operational, first state by SDO--> [cyclic]
+ *              say operational, start-up cycle (servo-off set points +
+ *              SYNC) answered by every node's TPDOs--> [cyclic]
  *   [cyclic]  each cycle: robot_read (drain the socket; per node: fresh
  *              TPDO?, EMCY?, heartbeat age?, NMT state?; latch the first
  *              cause) ... robot_write (RPDOs with the next controlword of

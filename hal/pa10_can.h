@@ -18,8 +18,9 @@
  *                 use it on a real arm.
  *
  * Lifecycle (hal.h): open = NMT reset, boot-up of all seven nodes, SDO
- * configuration with identity and mode verification, NMT start, first state
- * by SDO; the CiA 402 power state machine goes to OPERATION ENABLED only
+ * configuration with identity and mode verification, NMT start, a start-up
+ * cycle that every node must answer with its TPDOs (the first state); the
+ * CiA 402 power state machine goes to OPERATION ENABLED only
  * while the firmware writes servo_on, one state per cycle. close = servos
  * off and brakes in one last RPDO + SYNC, NMT pre-operational to all nodes
  * (afterwards the nodes send nothing but heartbeats).

@@ -20,6 +20,8 @@ PA10SIM_ALIB := $(BUILD)/lib/libpa10sim_asan.a
 
 CAN_BENCH_TOOLS := $(BIN)/can_load $(BIN)/can_sync_sender
 PROGRAMS += $(BIN)/pa10-sim $(CAN_BENCH_TOOLS)
+# `all` took its prerequisites when the Makefile was read: name ours there.
+all: $(BIN)/pa10-sim $(CAN_BENCH_TOOLS)
 
 $(PA10SIM_LIB): $(PA10SIM_OBJ)
 	@mkdir -p $(@D)
@@ -46,6 +48,14 @@ $(BIN)/unit_tests: $(PA10SIM_LIB)
 $(BIN)/unit_tests: ALL_LIBS += $(PA10SIM_LIB)
 $(BIN)/unit_tests_asan: $(PA10SIM_ALIB)
 $(BIN)/unit_tests_asan: ALL_LIBS_ASAN += $(PA10SIM_ALIB)
+
+# ---- the CAN programs on the command line (no CAN needed) -------------------------
+.PHONY: can-tooltests
+can-tooltests: $(BIN)/pa10-sim $(BIN)/modicasd $(BIN)/can_load
+	@echo "== CAN command-line tool tests =="
+	bash tests/tools/test_can_tools.sh $(BIN)
+
+TEST_STEPS += can-tooltests
 
 # ---- vcan tests in a VM (DEVELOPERS.md, "vcan tests in a VM") ------------------
 VCAN_BINS := $(BIN)/modicasd $(BIN)/pa10-sim

@@ -21,7 +21,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/mman.h>
 #include <time.h>
 
 #include "bus_sim.h"
@@ -219,9 +218,6 @@ int main(int argc, char **argv)
         }
     }
     if (priority > 0) {
-        /* as modicasd's real-time thread: no page faults in the cycle */
-        if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
-            fprintf(stderr, "pa10-sim: mlockall: %s (continuing)\n", strerror(errno));
         struct sched_param sp = { .sched_priority = priority };
         if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0)
             fprintf(stderr, "pa10-sim: sched_setscheduler(SCHED_FIFO, %d): %s (continuing)\n",

@@ -41,6 +41,7 @@ const char *kLongExit = "@0 INIT\n@1 START\n@2 UNLOCK\n@3 PTP 60 0 60 60 30 60 w
 
 struct CanRun {
   RunResult r;
+  std::string err;  // what pa10_can printed (its fault log and summary)
   std::vector<Captured> log;
   std::vector<can_fault_event> faults;
   pa10_can_stats stats{};
@@ -53,6 +54,7 @@ CanRun runCan(const std::string &scn, const std::vector<std::string> &faults = {
   FakeBus b;
   out.install_error = can_test::install(b, faults, fd, kDt);
   if (!out.install_error.empty()) return out;
+  testing::internal::CaptureStderr();
   out.r = runScenario(
       "pa10_can", scn,
       [&](modicas_config &c) {
@@ -60,6 +62,7 @@ CanRun runCan(const std::string &scn, const std::vector<std::string> &faults = {
         c.rate_hz = kRate;
       },
       max_time);
+  out.err = testing::internal::GetCapturedStderr();
   out.log = b.log;
   for (int i = 0; i < pa10_can_fault_count(); i++) {
     can_fault_event e;
@@ -239,11 +242,14 @@ TEST(CanEndToEnd, CanFdNeedsAnFdInterface) {
   FakeBus b;
   ASSERT_EQ(can_test::install(b, {}, true, kDt), "");
   b.mtu = CAN_MTU;
+  testing::internal::CaptureStderr();
   RunResult r = runScenario("pa10_can", "@1 EXIT\n", [](modicas_config &c) {
     std::strcpy(c.can_iface, "vcan0,fd");
     c.rate_hz = kRate;
   });
+  std::string err = testing::internal::GetCapturedStderr();
   can_test::uninstall(b);
+  EXPECT_NE(err.find("vcan0: not CAN FD capable (MTU 16"), std::string::npos) << err;
   EXPECT_NE(r.error.find("open failed"), std::string::npos) << r.error;
 }
 
@@ -287,11 +293,13 @@ TEST(CanEndToEnd, EmergencyModeReleasesTheBrakesWithTheServosOff) {
 TEST(CanEndToEnd, AfterExitTheNodesSendOnlyHeartbeats) {
   FakeBus b;
   ASSERT_EQ(can_test::install(b, {}, false, kDt), "");
+  testing::internal::CaptureStderr();
   RunResult r = runScenario("pa10_can", "@0 INIT\n@1 START\n@2 UNLOCK\n@3 JVEL 5 0 0 0 0 0\n@50 EXIT\n",
                             [](modicas_config &c) {
                               std::strcpy(c.can_iface, "vcan0");
                               c.rate_hz = kRate;
                             });
+  testing::internal::GetCapturedStderr();
   ASSERT_EQ(r.rc, 0) << r.fault_reason;
   size_t end = b.log.size();
   b.advance(1000000000ull);  // one more second on the bus
@@ -334,6 +342,9 @@ TEST(CanFaults, EmcyIsADriveFaultInOneCycleBrakesAtOnceAndResetsThroughTheContro
   char line[160];
   can_fault_format(&c.faults[0], line, sizeof line);
   EXPECT_STREQ(line, "drive S2 (node 2): EMCY 0x2310 continuous over-current");
+  EXPECT_NE(c.err.find("pa10_can: fault at cycle 251 (t=1.004 s): drive S2 (node 2): EMCY 0x2310"),
+            std::string::npos)
+      << c.err;
   bool told = false;  // the runtime's unsolicited CMD-FAIL names the joint
   for (const auto &a : c.r.acks)
     if (a.kind == ACK_CMD_FAIL && a.seq == 0 && std::string(a.reason).find("drive S2") == 0) told = true;
@@ -475,9 +486,8 @@ TEST(CanFaults, SilentFtSensorIsAnFtsFaultWithARamp) {
 }
 
 TEST(CanFaults, WrongIdentityFailsTheStartUpNamingTheDrive) {
-  testing::internal::CaptureStderr();
   CanRun c = runCan("@1 EXIT\n", {"identity W3"});
-  std::string err = testing::internal::GetCapturedStderr();
+  const std::string &err = c.err;
   EXPECT_NE(c.r.error.find("open failed"), std::string::npos) << c.r.error;
   EXPECT_NE(err.find("drive W3 (node 6): wrong identity: product code: 0x1018:02 is 0x000a1007, "
                      "expected 0x000a1006"),
@@ -486,9 +496,8 @@ TEST(CanFaults, WrongIdentityFailsTheStartUpNamingTheDrive) {
 }
 
 TEST(CanFaults, MissingNodeFailsTheStartUpNamingIt) {
-  testing::internal::CaptureStderr();
   CanRun c = runCan("@1 EXIT\n", {"silent W1"});
-  std::string err = testing::internal::GetCapturedStderr();
+  const std::string &err = c.err;
   EXPECT_NE(c.r.error.find("open failed"), std::string::npos);
   EXPECT_NE(err.find("drive W1 (node 4): no boot-up message"), std::string::npos) << err;
 }
@@ -513,14 +522,58 @@ TEST(CanFaults, AFrameThatCannotBeSentIsAWriteFaultWithARamp) {
   ASSERT_EQ(can_test::install(b, {}, false, kDt), "");
   b.fail_sends = 1;
   b.fail_sends_after_syncs = 251;  // start-up SYNC + 250 cycles: one RPDO fails in cycle 250
+  testing::internal::CaptureStderr();
   RunResult r = runScenario("pa10_can", kLongExit, [](modicas_config &c) {
     std::strcpy(c.can_iface, "vcan0");
     c.rate_hz = kRate;
   });
+  std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("bus: frame could not be sent (errno 105)"), std::string::npos) << err;
   can_test::uninstall(b);
   const telemetry_sample *s = firstFault(r, FAULT_HAL_WRITE);
   ASSERT_NE(s, nullptr);
   EXPECT_EQ(s->tick, 250u);
   EXPECT_EQ(s->state, SYS_RUNNING);
   EXPECT_EQ(r.rc, 1);
+}
+
+// ---- the sensor path crosses the bus ------------------------------------------------
+
+TEST(CanEndToEnd, TheFtSampleAndTheSwitchesCrossTheBus) {
+  FakeBus b;
+  ASSERT_EQ(can_test::install(b, {"hand 10 -5 2 0.3 -0.2 0.1", "switch 3"}, false, kDt), "");
+  hal_instance *can = hal_find("pa10_can");
+  ASSERT_NE(can, nullptr);
+  hal_options o;
+  hal_options_default(&o);
+  o.control_period = kDt;
+  o.can_iface = "vcan0";
+  testing::internal::CaptureStderr();
+  ASSERT_EQ(hal_open(can, &o), HAL_OK);
+  hal_robot_command off{};
+  hal_robot_state st;
+  hal_fts_sample s{};
+  for (int k = 0; k < 5; k++) {
+    ASSERT_EQ(hal_robot_read(can, &st), HAL_OK);
+    int rc = hal_fts_read(can, &s);
+    EXPECT_EQ(rc, HAL_OK) << "cycle " << k;  // a new sample every cycle
+    ASSERT_EQ(hal_robot_write(can, &off), HAL_OK);
+  }
+  // the plant's own reading of the same sample
+  hal_fts_sample truth{};
+  hal_fts_read(b.sim->backend, &truth);
+  hal_close(can);
+  testing::internal::GetCapturedStderr();
+  can_test::uninstall(b);
+  double worst_f = 0, worst_t = 0, norm = 0;
+  for (int i = 0; i < 3; i++) {
+    worst_f = std::max(worst_f, std::fabs(s.raw[i] - truth.raw[i]));
+    worst_t = std::max(worst_t, std::fabs(s.raw[3 + i] - truth.raw[3 + i]));
+    norm += s.raw[i] * s.raw[i];
+  }
+  EXPECT_NEAR(std::sqrt(norm), std::sqrt(100.0 + 25.0 + 4.0), 0.05);  // the hand's force
+  EXPECT_LE(worst_f, 0.5 * CANP_FTS_FORCE_SCALE + 1e-9);   // half a count
+  EXPECT_LE(worst_t, 0.5 * CANP_FTS_TORQUE_SCALE + 1e-9);
+  EXPECT_TRUE(s.status & HAL_FTS_VALID);
+  EXPECT_EQ(s.switches, 3);
 }

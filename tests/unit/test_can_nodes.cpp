@@ -4,6 +4,9 @@
 // fault injection lines.
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -390,4 +393,31 @@ TEST(CanSimFaults, BadLinesSayWhatIsWrong) {
   EXPECT_EQ(fi_parse_line("melt S1", &e, &got, err, sizeof err), -1);
   EXPECT_NE(std::string(err).find("unknown fault 'melt'"), std::string::npos);
   EXPECT_EQ(fi_parse_line("bus-off", &e, &got, err, sizeof err), -1);
+}
+
+TEST(CanSimFaults, AFileParsesAndAnErrorNamesItsLine) {
+  char path[] = "/tmp/can_faults_XXXXXX";
+  int fd = mkstemp(path);
+  ASSERT_GE(fd, 0);
+  const char text[] = "# faults\nat 0.5 emcy S2 0x2310\n\nat 1 bus-off 0.2\nat 2 explode W1\n";
+  ASSERT_EQ(write(fd, text, sizeof text - 1), (ssize_t)(sizeof text - 1));
+  close(fd);
+  fi_event ev[FI_MAX];
+  int n = 0;
+  char err[200];
+  EXPECT_EQ(fi_parse_file(path, ev, FI_MAX, &n, err, sizeof err), -1);
+  EXPECT_NE(std::string(err).find(":5: unknown fault 'explode'"), std::string::npos) << err;
+  // without the bad line
+  fd = open(path, O_WRONLY | O_TRUNC);
+  ssize_t good = (ssize_t)std::string(text).find("at 2");
+  ASSERT_EQ(write(fd, text, (size_t)good), good);
+  close(fd);
+  n = 0;
+  ASSERT_EQ(fi_parse_file(path, ev, FI_MAX, &n, err, sizeof err), 0) << err;
+  unlink(path);
+  ASSERT_EQ(n, 2);
+  EXPECT_EQ(ev[0].kind, FI_EMCY);
+  EXPECT_EQ(ev[0].line, 2);
+  EXPECT_EQ(ev[1].kind, FI_BUS_OFF);
+  EXPECT_DOUBLE_EQ(ev[1].duration, 0.2);
 }

@@ -25,11 +25,13 @@ bench_run() { # NAME RATE SIMARGS MDARGS SCENARIO
   fi
   eval "timeout 60 $build/bin/modicasd --hal pa10_can --rate $rate --scenario tests/vcan/scn/$scn \
         --stats-json $dir/stats.json $mdargs" 2> "$dir/modicasd.err"
-  echo "  $name: modicasd exit $?; $(grep -h '^pa10_can: vcan0:.*cycles' "$dir/modicasd.err")"
+  echo "  $name: modicasd exit $?; $(grep -h '^pa10_can: vcan0.*cycles' "$dir/modicasd.err")"
   sleep 0.2
   vcan_stop "$SIM_PID"
   vcan_stop "$CD_PID"
-  "$build/bin/can_load" "$dir/candump.log" > "$dir/load.json" || bench_ok=0
+  # the start-up SYNC and the three of EXIT and the close are no cycles
+  "$build/bin/can_load" --period "$(awk "BEGIN{print 1/$rate}")" --skip-first 1 --skip-last 3 \
+    "$dir/candump.log" > "$dir/load.json" || bench_ok=0
 }
 
 bare_run() { # NAME RATE SECONDS
@@ -40,7 +42,7 @@ bare_run() { # NAME RATE SECONDS
     2> "$dir/sender.err" || bench_ok=0
   sleep 0.2
   vcan_stop "$CD_PID"
-  "$build/bin/can_load" "$dir/candump.log" > "$dir/load.json" || bench_ok=0
+  "$build/bin/can_load" --period "$(awk "BEGIN{print 1/$2}")" "$dir/candump.log" > "$dir/load.json" || bench_ok=0
 }
 
 echo "== frames per cycle (lockstep, 250 Hz)"
@@ -76,7 +78,9 @@ res = {
     "bits_per_cycle": {
         "classic_1mbit_worst": classic and classic["classic_1mbit"]["bits_per_cycle_worst"],
         "classic_1mbit_no_stuff": classic and classic["classic_1mbit"]["bits_per_cycle_no_stuff"],
+        "note": "SYNC, RPDOs and TPDOs; heartbeats are background load: 'background_bits_per_s'",
     },
+    "background_bits_per_s": classic and classic["background"],
     "bus_load_percent": {
         "classic_1mbit": classic and classic["classic_1mbit"]["load_percent_worst"],
         "classic_1mbit_max_rate_hz_at_50_percent": classic and classic["classic_1mbit"]["max_rate_hz_at_50_percent"],
@@ -97,6 +101,8 @@ for rate in (200, 250, 500, 1000):
                             "jitter_p50_s": rt["jitter_s"]["p50"], "jitter_p99_s": rt["jitter_s"]["p99"],
                             "jitter_max_s": rt["jitter_s"]["max"],
                             "executive_overruns": st and st["overruns"],
+                            "executive_cycles": st and st["cycles"],
+                            "faults_at_end": st and st["faults"],
                             "wakeup_late_p99_s": st and st["late_p99_s"]},
         "bare_sender": bare and {"cycles": bare["cycles"], "period_median_s": bare["period_s"]["median"],
                                  "jitter_p50_s": bare["jitter_s"]["p50"], "jitter_p99_s": bare["jitter_s"]["p99"],

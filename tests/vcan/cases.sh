@@ -25,6 +25,9 @@ vcase ptp_fd "--lockstep --fd" "--can vcan0,fd,lockstep" ptp.scn \
   "--exit 0 --no-fault --final-q $HOME_Q --tol 0.01 --cycles --fd --after-exit"
 vcase ptp_mujoco "--lockstep --backend mujoco" "" ptp.scn \
   "--exit 0 --no-fault --final-q $HOME_Q --tol 0.1 --cycles --after-exit"
+# commands over DDS from the host tool, the arm over CAN
+vcase_host dds_ptp "--lockstep" "--pace 1 --domain 17 --host-lease 5 --max-time 60" host_ptp.txt \
+  "--exit 0 --no-fault --final-q $HOME_Q --tol 0.01 --cycles --after-exit"
 vcase ptp_realtime "--priority 70" "--can vcan0 --clock realtime --rate 100" ptp_rt.scn \
   "--period 0.01 --exit 0 --no-fault --final-q $HOME_Q --tol 0.06 --sync-period 0.01 --after-exit"
 

@@ -99,6 +99,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("dir")
     ap.add_argument("--exit", type=int)
+    ap.add_argument("--host-exit", type=int, help="exit code of the DDS host tool (modicas run)")
     ap.add_argument("--no-fault", action="store_true")
     ap.add_argument("--fault")
     ap.add_argument("--inject-t", type=float)
@@ -129,6 +130,10 @@ def main(argv=None):
     rc = int(open(os.path.join(d, "rc")).read().strip()) if os.path.exists(os.path.join(d, "rc")) else None
     frames = read_candump(os.path.join(d, "candump.log"))
 
+    if a.host_exit is not None:
+        p = os.path.join(d, "host_rc")
+        hrc = int(open(p).read().strip()) if os.path.exists(p) else None
+        ok(hrc == a.host_exit, "modicas (DDS host) exit code %s (expected %d)" % (hrc, a.host_exit))
     if a.exit is not None:
         ok(rc == a.exit, "modicasd exit code %s (expected %d)" % (rc, a.exit))
     if a.no_fault:

@@ -10,7 +10,7 @@ mode=$1 root=$2 build=$3 out=$4
 cd "$root" || exit 1
 exec > >(tee -a "$out/log") 2>&1
 echo
-echo "in_vm.sh: kernel $(uname -r), $(nproc) CPUs, mode $mode"
+echo "in_vm.sh: kernel $(uname -r), $(nproc) CPUs, mode $mode, up $(cut -d' ' -f1 /proc/uptime) s"
 echo "FAIL setup" > "$out/status"
 if ! { modprobe vcan && ip link add dev vcan0 type vcan && ip link set up vcan0; }; then
   echo "in_vm.sh: could not set up vcan0"

@@ -77,11 +77,51 @@ vcase() {
   grep -h "^pa10_can: vcan0" "$dir/modicasd.err" | sed 's/^/  /'
 }
 
+# vcase_host NAME 'PA10-SIM ARGS' 'MODICASD ARGS' HOST_SCRIPT 'CHECK ARGS'
+# As vcase, but modicasd takes its commands over DDS (loopback, unicast
+# discovery, as tests/dds/loopback_uri.h) from `modicas run HOST_SCRIPT`.
+vcase_host() {
+  local name=$1 simargs=$2 mdargs=$3 script=$4 checkargs=$5
+  vcan_wanted "$name" || return 0
+  local dir="/tmp/vcan/$name"
+  rm -rf "$dir"
+  mkdir -p "$dir"
+  local t0; t0=$(date +%s.%N)
+  ip link set lo up
+  export CYCLONEDDS_URI='<CycloneDDS><Domain Id="any"><General><Interfaces><NetworkInterface name="lo"/></Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>40</MaxAutoParticipantIndex><Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>'
+  candump -L -r 8388608 "vcan0,0:0,#FFFFFFFF" > "$dir/candump.log" 2>/dev/null &
+  local cd=$!
+  if ! vcan_start_sim "$dir" "$simargs"; then
+    vcan_stop "$cd"
+    VCAN_BROKEN="$VCAN_BROKEN $name"
+    return 0
+  fi
+  eval "exec timeout 120 $build/bin/modicasd --hal pa10_can --can vcan0,lockstep --clock sim \
+        --rate $VCAN_RATE --telemetry-out $dir/tel.csv --ack-log $dir/acks.log $mdargs" \
+        2> "$dir/modicasd.err" &
+  local md=$!
+  timeout 100 "$build/bin/modicas" --domain 17 --lease 5 --connect-timeout 30 --timeout 30 \
+    run "tests/vcan/scn/$script" > "$dir/host.log" 2>&1
+  echo $? > "$dir/host_rc"
+  wait "$md"
+  echo $? > "$dir/rc"
+  sleep 0.35
+  vcan_stop "$SIM_PID"
+  vcan_stop "$cd"
+  printf '%s %s --period %s --host-exit 0 %s\n' "$name" "$dir" "$(awk "BEGIN{print 1/$VCAN_RATE}")" \
+    "$checkargs" >> "$VCAN_LIST"
+  printf '== vcan case %s: modicas exit %s, modicasd exit %s, %.1f s\n' "$name" \
+    "$(cat "$dir/host_rc")" "$(cat "$dir/rc")" "$(awk "BEGIN{print $(date +%s.%N) - $t0}")"
+  sed 's/^/  /' "$dir/host.log"
+  grep -h "^pa10_can: vcan0" "$dir/modicasd.err" | sed 's/^/  /'
+}
+
 vcan_finish() {
   echo
-  echo "== checking every case (tests/vcan/check.py)"
+  echo "== checking every case (tests/vcan/check.py), VM up $(cut -d' ' -f1 /proc/uptime) s"
   python3 tests/vcan/check.py --batch "$VCAN_LIST" > /tmp/vcan/checks.txt 2>&1
   local v=$?
+  echo "== checks done, VM up $(cut -d' ' -f1 /proc/uptime) s"
   cat /tmp/vcan/checks.txt
   local verdict; verdict=$(tail -n 1 /tmp/vcan/checks.txt)
   local failed=""
