@@ -69,7 +69,7 @@ $(CLI_OBJ): CPPFLAGS += -Ihost_tools/lib
 
 $(BIN)/modicas: $(CLI_OBJ) $(MODLIB) $(FW_LIB) $(KIN_LIB)
 	@mkdir -p $(@D)
-	$(CXX) $(CXXFLAGS) -o $@ $(CLI_OBJ) $(HOST_LINK)
+	$(CXX) $(CXXFLAGS) -o $@ $(CLI_OBJ) $(HOST_LINK) -linih
 
 # ---- proto_tool ---------------------------------------------------------------------
 $(BIN)/proto_tool: $(OBJ)/proto/proto_tool.o $(FW_LIB) $(KIN_LIB)

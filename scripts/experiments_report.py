@@ -281,14 +281,25 @@ def main():
     mean_table("Table 5.3 - reference trajectory, circle (5.9.3)", "table_5_3", "circle")
     sing_table("Table 6.1 - through the wrist singularity (6.5.1)", "table_6_1")
     w("\n### 6.5.2 - escape from the singularity along the singular direction\n")
-    w("| approach | rate | max pos (mm) | max ori (deg) |")
-    w("|---|---|---|---|")
+    w("Besides the errors: how far the TCP travelled along the line (range of the hand's progress), how often "
+      "the commanded qd4 and qd6 changed sign (outside +-3 deg/s: the chattering square wave of the adjoint "
+      "before the held escape decision of kin_ik.h counted > 100), the adjoint's cycles of type A (null motion) "
+      "and type B (escape), and the time from the hand's first push until the TCP had moved 10 mm along the line.\n")
+    w("| approach | rate | max pos (mm) | max ori (deg) | travel (mm) | qd4/qd6 sign changes | type A/B cycles | escape after (s) |")
+    w("|---|---|---|---|---|---|---|---|")
     for v, t in THESIS["escape_6_5_2"].items():
-        w(f"| {v} | thesis (200 Hz) | {t[0]} | {t[1]} |")
+        w(f"| {v} | thesis (200 Hz) | {t[0]} | {t[1]} | - | - | - | - |")
         for rk in (200, 1000):
             b = rate_block(rk).get("escape_6_5_2", {}).get(v)
             if b:
-                w(f"| {v} | ours {rk} Hz | {f4(b['max_pos_mm'])} | {f4(b['max_ori_deg'])} |")
+                rr = by.get((f"e652_{v}", rk), {})
+                m = rr.get("metrics", {})
+                wr = rr.get("wrist") or {}
+                trav = f"{m['travel'] * 1e3:.1f}" if "travel" in m else "-"
+                fl = f"{wr['qd4_sign_changes']}/{wr['qd6_sign_changes']}" if wr else "-"
+                ab = f"{wr['type_a_cycles']}/{wr['type_b_cycles']}" if wr and v == "adjoint" else "-"
+                te = (f"{wr['t_escape_s']:.1f}" if wr['t_escape_s'] >= 0 else "never") if wr else "-"
+                w(f"| {v} | ours {rk} Hz | {f4(b['max_pos_mm'])} | {f4(b['max_ori_deg'])} | {trav} | {fl} | {ab} | {te} |")
     sing_table("Table 6.2 - near the wrist singularity (6.5.3)", "table_6_2")
 
     # run details

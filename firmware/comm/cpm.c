@@ -13,6 +13,11 @@
 #include "control/ptp.h"
 #include "vf/gvf.h"
 #include "core/runtime.h"
+
+/* SET hand: the simulated hand's plausibility bounds, well above a
+ * surgeon's push (thesis 5.9: 5-50 N) and below the sensor's range. */
+#define CPM_HAND_MAX_FORCE 200.0  /* [N] */
+#define CPM_HAND_MAX_TORQUE 20.0  /* [N m] */
 #include "core/runtime_params.h"
 
 void cpm_init(cpm *c, void *runtime)
@@ -129,13 +134,25 @@ cmd_error cpm_handle(cpm *c, const command *cmd, ack *fail)
         } else if (cmd->u.set.var == VAR_TOOL) {
             if (cmd->u.set.v[0] < 0.0 || cmd->u.set.v[0] > 20.0)
                 return refuse(c, cmd, fail, ERR_BAD_ARGUMENT, "SET tool: mass outside [0, 20] kg");
+        } else if (cmd->u.set.var == VAR_HAND) {
+            const double *v = cmd->u.set.v;
+            if (!(rt->hal->caps & HAL_CAP_SIM))
+                return refuse(c, cmd, fail, ERR_NOT_AVAILABLE,
+                              "SET hand: only on a simulated plant (this HAL drives real hardware)");
+            if (v[0] != 0.0 && v[0] != 1.0)
+                return refuse(c, cmd, fail, ERR_BAD_ARGUMENT, "SET hand: mode is 0 (off) or 1 (wrench)");
+            if (v[7] < 0.0 || v[7] > 3.0 || v[7] != floor(v[7]))
+                return refuse(c, cmd, fail, ERR_BAD_ARGUMENT, "SET hand: switches is 0..3 (bit 0, bit 1)");
+            if (sqrt(v[1] * v[1] + v[2] * v[2] + v[3] * v[3]) > CPM_HAND_MAX_FORCE ||
+                sqrt(v[4] * v[4] + v[5] * v[5] + v[6] * v[6]) > CPM_HAND_MAX_TORQUE)
+                return refuse(c, cmd, fail, ERR_BAD_ARGUMENT, "SET hand: above 200 N or 20 N m");
         } else if (cmd->u.set.var != VAR_IK) {
             return refuse(c, cmd, fail, ERR_BAD_ARGUMENT, "SET: unknown variable");
         }
         break;
     case CMD_GET:
         if (cmd->u.get.var <= VAR_NONE || cmd->u.get.var >= VAR__COUNT ||
-            cmd->u.get.var == VAR_TOOL || cmd->u.get.var == VAR_IK)
+            cmd->u.get.var == VAR_TOOL || cmd->u.get.var == VAR_IK || cmd->u.get.var == VAR_HAND)
             return refuse(c, cmd, fail, ERR_BAD_ARGUMENT, "GET: unknown variable");
         break;
     case CMD_INIT: {

@@ -124,6 +124,71 @@ void tcl_rob_request(tcl_rob *r, const command *c)
     r->sub = ROB_INIT;
 }
 
+int tcl_rob_gvf_accel_limit(const ctl_params *p, const double qd_prev[6], double qd[6])
+{
+    double lim[6];
+    int within = 1;
+    for (int i = 0; i < 6; i++) {
+        lim[i] = p->qdd_max[i] * p->dt;
+        if (fabs(qd[i] - qd_prev[i]) > lim[i])
+            within = 0;
+    }
+    if (within)
+        return 0;
+    /* qd = alpha qd_prev + beta qd_new: the fraction alpha of the last
+     * motion that is left and the fraction beta of the new command that is
+     * taken up, each one factor for all joints (both vectors keep the TCP on
+     * their fixtures; a per-joint clamp, as in the safety layer, would bend
+     * the path). Every joint's change must stay within qdd_max dt:
+     *     -lim_i <= (alpha - 1) p_i + beta n_i <= lim_i,  alpha, beta in [0, 1].
+     * First the smallest alpha (what the new command no longer asks for -
+     * the hand's push easing off, a stop, the lateral sliding that a switch
+     * from a cone to a line ends - goes as fast as the joints can brake, not
+     * at the pace at which the new command may speed up), then the largest
+     * beta. alpha = 1, beta = 0 (no change) is always feasible. A 2-variable
+     * linear program over 16 half-planes a alpha + b beta <= c, solved
+     * exactly by its vertices (the optimum of a bounded LP is one). */
+    double A[16], B[16], C[16];
+    int m = 0;
+    for (int i = 0; i < 6; i++) {
+        A[m] = qd_prev[i];
+        B[m] = qd[i];
+        C[m++] = lim[i] + qd_prev[i];
+        A[m] = -qd_prev[i];
+        B[m] = -qd[i];
+        C[m++] = lim[i] - qd_prev[i];
+    }
+    A[m] = -1.0; B[m] = 0.0; C[m++] = 0.0;   /* alpha >= 0 */
+    A[m] = 1.0; B[m] = 0.0; C[m++] = 1.0;    /* alpha <= 1 */
+    A[m] = 0.0; B[m] = -1.0; C[m++] = 0.0;   /* beta >= 0 */
+    A[m] = 0.0; B[m] = 1.0; C[m++] = 1.0;    /* beta <= 1 */
+    double best_a = 1.0, best_b = 0.0;
+    for (int k = 0; k < m; k++) {
+        for (int l = k + 1; l < m; l++) {
+            const double det = A[k] * B[l] - A[l] * B[k];
+            if (!(fabs(det) > 1e-14 * (fabs(A[k] * B[l]) + fabs(A[l] * B[k]))))
+                continue;
+            const double a = (C[k] * B[l] - C[l] * B[k]) / det;
+            const double b = (A[k] * C[l] - A[l] * C[k]) / det;
+            int ok = 1;
+            for (int j = 0; j < m && ok; j++)
+                if (A[j] * a + B[j] * b > C[j] + 1e-12 * (fabs(C[j]) + fabs(A[j]) + fabs(B[j]) + 1.0))
+                    ok = 0;
+            if (!ok)
+                continue;
+            if (a < best_a - 1e-12 || (a <= best_a + 1e-12 && b > best_b)) {
+                best_a = a;
+                best_b = b;
+            }
+        }
+    }
+    best_a = best_a < 0.0 ? 0.0 : (best_a > 1.0 ? 1.0 : best_a);
+    best_b = best_b < 0.0 ? 0.0 : (best_b > 1.0 ? 1.0 : best_b);
+    for (int i = 0; i < 6; i++)
+        qd[i] = best_a * qd_prev[i] + best_b * qd[i];
+    return 1;
+}
+
 /* Starts (INIT) or updates (in place) the controller of the pending command. */
 static void start_pending(tcl_rob *r, const ctl_joint_state *js, double t, int in_place)
 {
@@ -181,6 +246,13 @@ static void start_pending(tcl_rob *r, const ctl_joint_state *js, double t, int i
     r->active_wait = c->wait;
     r->active_kind = (uint8_t)c->kind;
     r->has_pending = 0;
+    r->task_done = 0;
+}
+
+int tcl_rob_standing(const tcl_rob *r)
+{
+    return r->sub == ROB_OFF || r->sub == ROB_HOLD ||
+           ((r->sub == ROB_PTP || r->sub == ROB_LIN) && r->task_done);
 }
 
 uint32_t tcl_rob_exec(tcl_rob *r, const ctl_joint_state *js, const pa10_fk *fk,
@@ -257,20 +329,8 @@ uint32_t tcl_rob_exec(tcl_rob *r, const ctl_joint_state *js, const pa10_fk *fk,
         } else {
             r->gvf_holding = 0;
             /* The admittance law has no inertia: a push can ask for a step
-             * in velocity. Limit the change of all joints by one common
-             * factor, so that the acceleration keeps its direction and the
-             * TCP stays on the fixture; the safety layer's per-joint clamp
-             * would bend the path. */
-            double k = 1.0;
-            for (int i = 0; i < 6; i++) {
-                double dq = fabs(qd[i] - r->qd_prev[i]);
-                double lim = r->p.qdd_max[i] * r->p.dt;
-                if (dq > lim && dq * k > lim)
-                    k = lim / dq;
-            }
-            if (k < 1.0)
-                for (int i = 0; i < 6; i++)
-                    qd[i] = r->qd_prev[i] + k * (qd[i] - r->qd_prev[i]);
+             * in velocity (tcl_rob_gvf_accel_limit). */
+            tcl_rob_gvf_accel_limit(&r->p, r->qd_prev, qd);
         }
         break;
     }
@@ -284,6 +344,8 @@ uint32_t tcl_rob_exec(tcl_rob *r, const ctl_joint_state *js, const pa10_fk *fk,
     default:
         break;
     }
+    if (done && (r->sub == ROB_PTP || r->sub == ROB_LIN))
+        r->task_done = 1;
     if (done && r->active_seq) {
         if (r->active_wait) {
             *done_seq = r->active_seq;

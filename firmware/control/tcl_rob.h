@@ -79,6 +79,7 @@ typedef struct {
     safety_state safety;
     uint32_t safety_flags;          /* of the last cycle */
     uint8_t stopped;                /* RAMP finished */
+    uint8_t task_done;              /* the PTP / LIN controller reached its target */
     /* GVF (cooperative guidance) */
     gvf_params gp;
     gvf_state gvf;
@@ -108,6 +109,9 @@ void tcl_rob_set_guidance_input(tcl_rob *r, const double wrench_base[6], unsigne
 /* Servos off: output zero, forget the controllers. */
 void tcl_rob_off(tcl_rob *r);
 int tcl_rob_stopped(const tcl_rob *r);
+/* 1 if the arm stands under control: OFF, HOLD, or a PTP / LIN that reached
+ * its target and holds it (what parameter changes such as SET tcp/tool need). */
+int tcl_rob_standing(const tcl_rob *r);
 
 /* Execution stage: one cycle. js: measured joints; t: executive time [s].
  * qd_out: the command after the safety layer. *done_seq: set to the seq of
@@ -123,6 +127,22 @@ void tcl_rob_reference(const tcl_rob *r, double t, const double q[6], const doub
                        double q_ref[6], double tcp_ref[3]);
 
 const char *rob_substate_name(rob_substate s);
+
+/*
+ * GVF's acceleration limit (used by tcl_rob_exec in guidance; exported for
+ * the tests). The admittance law has no inertia, so qd (the new command)
+ * may differ from qd_prev (the last output) by more than qdd_max dt. Then
+ * qd becomes alpha qd_prev + beta qd: one common factor for what is left of
+ * the last motion and one for what is taken up of the new command, so that
+ * the joint velocity stays a combination of two motions along their
+ * fixtures (a per-joint clamp would bend the path). alpha is made as small
+ * as the limits allow, then beta as large: a deceleration toward the new
+ * command (a push that eases off, a stop, the sliding that a switch from a
+ * cone to a line ends) is never slowed down to the pace at which the new
+ * command may speed up; from rest, or along an unchanged direction, it is
+ * the common-factor ramp of the speed. Returns 1 if it changed qd.
+ */
+int tcl_rob_gvf_accel_limit(const ctl_params *p, const double qd_prev[6], double qd[6]);
 
 #ifdef __cplusplus
 }

@@ -69,6 +69,9 @@ typedef enum {
     VAR_TOOL = 5,       /* SET: tool mass [kg] and centre of mass [m] */
     VAR_IK = 6,         /* SET: inverse kinematics method (0 DLS, 1 adjoint) */
     VAR_TIMING = 7,     /* GET: cycle statistics */
+    VAR_HAND = 8,       /* SET: the simulated surgeon's hand (a simulated plant only):
+                           v[0] mode (0 off, 1 wrench), v[1..6] wrench at the TCP,
+                           base frame [N, N m], v[7] enabling switches (bits 0, 1) */
     VAR__COUNT
 } cmd_var;
 

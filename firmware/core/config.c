@@ -58,6 +58,7 @@ void config_defaults(modicas_config *c)
     c->tcp[0] = c->tcp[1] = 0.0;
     c->tcp[2] = 0.10; /* the model's default tool tip, 100 mm along the flange axis */
     c->tool_mass = 0.15;
+    c->sim_tool_mass = -1.0; /* the plant carries [tool] */
     c->tool_com[2] = 0.05;
     /* [fts]: docs/fts.md gives the reasons for each default */
     c->fts_calib_file[0] = '\0';
@@ -128,6 +129,8 @@ static const key_desc keys[] = {
     D("sim", "nav_rate_hz", nav_rate_hz, 1, 1.0, 1.0, 1000.0),
     D("sim", "nav_noise_mm", nav_noise_sigma, 1, 1e-3, 0.0, 100.0),
     D("sim", "nav_latency_ms", nav_latency, 1, 1e-3, 0.0, 1000.0),
+    D("sim", "tool_mass_kg", sim_tool_mass, 1, 1.0, 0.0, 20.0),
+    D("sim", "tool_com_mm", sim_tool_com, 3, 1e-3, -1000.0, 1000.0),
     D("limits", "q_min_deg", q_min, 6, DEG, -360.0, 360.0),
     D("limits", "q_max_deg", q_max, 6, DEG, -360.0, 360.0),
     D("limits", "joint_margin_deg", joint_margin, 1, DEG, 0.0, 30.0),

@@ -55,6 +55,11 @@ typedef struct {
     double nav_rate_hz;
     double nav_noise_sigma;      /* [m] */
     double nav_latency;          /* [s] */
+    /* The simulated plant's true tool, when it differs from what the
+     * controller believes ([tool]): what the tool calibration must find.
+     * sim_tool_mass < 0: the plant carries the [tool] values. */
+    double sim_tool_mass;        /* [kg] */
+    double sim_tool_com[3];      /* [m] flange frame */
 
     /* [limits] */
     double q_min[6], q_max[6];   /* [rad] */

@@ -220,6 +220,10 @@ int runtime_open(modicas_runtime *rt, const modicas_config *cfg, char *err, size
     o.nav_latency = cfg->nav_latency;
     o.tool_mass = cfg->tool_mass;
     memcpy(o.tool_com, cfg->tool_com, sizeof(o.tool_com));
+    if (cfg->sim_tool_mass >= 0.0) { /* [sim] tool_mass_kg: a plant with another tool */
+        o.tool_mass = cfg->sim_tool_mass;
+        memcpy(o.tool_com, cfg->sim_tool_com, sizeof(o.tool_com));
+    }
     int rc = hal_open(rt->hal, &o);
     if (rc != HAL_OK) {
         snprintf(err, errlen, "hal '%s': open failed: %s", rt->hal->name, hal_strerror(rc));
@@ -422,7 +426,7 @@ static void do_set(modicas_runtime *rt, const command *c)
             rt->cfg.ik == IK_ADJOINT ? CTL_IK_ADJOINT : CTL_IK_DLS;
         break;
     case VAR_TCP:
-        if (rt->state == SYS_RUNNING && rt->rob.sub != ROB_HOLD && rt->rob.sub != ROB_OFF) {
+        if (rt->state == SYS_RUNNING && !tcl_rob_standing(&rt->rob)) {
             post_ack(rt, ACK_CMD_FAIL, c, ERR_WRONG_STATE, "SET tcp: only while the arm holds");
             return;
         }
@@ -433,11 +437,37 @@ static void do_set(modicas_runtime *rt, const command *c)
         rt->rob.p.kin = rt->kin;
         break;
     case VAR_TOOL:
+        /* A new dead load makes the bias estimate wrong: it was measured as
+         * reading minus the old dead load. So the tool changes only while the
+         * arm holds, and HPL-FTS tares again (as at START: tare_s of quiet
+         * samples, guidance input invalid meanwhile). */
+        if (rt->state == SYS_RUNNING && !tcl_rob_standing(&rt->rob)) {
+            post_ack(rt, ACK_CMD_FAIL, c, ERR_WRONG_STATE, "SET tool: only while the arm holds");
+            return;
+        }
         rt->cfg.tool_mass = c->u.set.v[0];
         for (int i = 0; i < 3; i++)
             rt->cfg.tool_com[i] = c->u.set.v[1 + i];
         (void)hpl_fts_set_tool(&rt->fts, rt->cfg.tool_mass, rt->cfg.tool_com);
+        hpl_fts_restart(&rt->fts);
         break;
+    case VAR_HAND: {
+        /* The simulated surgeon (the CPM checked the HAL is a simulated
+         * plant): taken here, in the cycle, so that the plant - stepped by
+         * this same thread - never sees a half-written hand. */
+        hal_hand h;
+        memset(&h, 0, sizeof(h));
+        h.mode = c->u.set.v[0] != 0.0 ? HAL_HAND_WRENCH : HAL_HAND_OFF;
+        for (int i = 0; i < 6; i++)
+            h.wrench[i] = c->u.set.v[1 + i];
+        h.switch_pressed = (uint8_t)c->u.set.v[7];
+        int rc = hal_sim_set_hand(rt->hal, &h);
+        if (rc != HAL_OK) {
+            post_ack(rt, ACK_CMD_FAIL, c, ERR_NOT_AVAILABLE, "SET hand: the HAL has no simulated hand");
+            return;
+        }
+        break;
+    }
     default:
         post_ack(rt, ACK_CMD_FAIL, c, ERR_BAD_ARGUMENT, "SET: unknown variable");
         return;
@@ -779,6 +809,7 @@ int runtime_cycle(modicas_runtime *rt)
     s.tcp_q[2] = qq.y;
     s.tcp_q[3] = qq.z;
     memcpy(s.wrench, rt->fts.out.wrench_tcp, sizeof(s.wrench));
+    memcpy(s.wrench_sensor, rt->fts.out.wrench_sensor, sizeof(s.wrench_sensor));
     s.faults = rt->faults;
     s.safety = rt->last_safety;
     for (int i = 0; i < 6; i++)

@@ -296,6 +296,41 @@ static int parse_gvf(tokens *t, command *c, char *err, size_t errlen)
     return 0;
 }
 
+/* HAND off | HAND wrench FX FY FZ MX MY MZ | HAND switch 0|1, from token
+ * `first` (the mode); *next: the first token after it. */
+static int parse_hand(const tokens *t, int first, hal_hand *h, int *next, char *err, size_t errlen)
+{
+    memset(h, 0, sizeof(*h));
+    if (t->n <= first)
+        ERR("HAND needs off, wrench or switch");
+    const char *mode = t->tok[first];
+    if (strcasecmp(mode, "off") == 0) {
+        h->mode = HAL_HAND_OFF;
+        *next = first + 1;
+    } else if (strcasecmp(mode, "wrench") == 0) {
+        h->mode = HAL_HAND_WRENCH;
+        h->switch_pressed = 1;
+        if (need_nums(t, first + 1, 6, h->wrench, err, errlen, "HAND wrench") != 0)
+            return -1;
+        for (int i = 0; i < 6; i++)
+            if (!isfinite(h->wrench[i]))
+                ERR("HAND wrench: values must be finite");
+        *next = first + 7;
+    } else if (strcasecmp(mode, "switch") == 0) {
+        double v;
+        if (need_nums(t, first + 1, 1, &v, err, errlen, "HAND switch") != 0)
+            return -1;
+        h->mode = HAL_HAND_OFF;
+        if (v != 0.0 && v != 1.0)
+            ERR("HAND switch: expected 0 or 1, got '%s'", t->tok[first + 1]);
+        h->switch_pressed = v != 0.0;
+        *next = first + 2;
+    } else {
+        ERR("HAND: unknown mode '%s'", mode);
+    }
+    return 0;
+}
+
 static int parse_cmd_tokens(tokens *t, command *c, char *err, size_t errlen)
 {
     memset(c, 0, sizeof(*c));
@@ -394,7 +429,7 @@ static int parse_cmd_tokens(tokens *t, command *c, char *err, size_t errlen)
     } else if (strcasecmp(name, "SET") == 0) {
         c->kind = CMD_SET;
         if (t->n < 2)
-            ERR("SET needs a variable: ik, tcp, tool");
+            ERR("SET needs a variable: ik, tcp, tool, hand");
         const char *var = t->tok[1];
         if (strcasecmp(var, "ik") == 0) {
             c->u.set.var = VAR_IK;
@@ -421,6 +456,17 @@ static int parse_cmd_tokens(tokens *t, command *c, char *err, size_t errlen)
             for (int i = 0; i < 3; i++)
                 c->u.set.v[1 + i] = v[1 + i] * 1e-3;
             next = 6;
+        } else if (strcasecmp(var, "hand") == 0) {
+            /* the simulated surgeon, the syntax of a HAND line */
+            hal_hand h;
+            memset(&h, 0, sizeof(h));
+            if (parse_hand(t, 2, &h, &next, err, errlen) != 0)
+                return -1;
+            c->u.set.var = VAR_HAND;
+            c->u.set.v[0] = h.mode == HAL_HAND_WRENCH ? 1.0 : 0.0;
+            for (int i = 0; i < 6; i++)
+                c->u.set.v[1 + i] = h.wrench[i];
+            c->u.set.v[7] = h.switch_pressed;
         } else {
             ERR("SET: unknown variable '%s'", var);
         }
@@ -447,34 +493,6 @@ int scenario_parse_command(const char *line, command *cmd, char *err, size_t err
     tokens t;
     split(buf, &t);
     return parse_cmd_tokens(&t, cmd, err, errlen);
-}
-
-static int parse_hand(tokens *t, int first, hal_hand *h, char *err, size_t errlen)
-{
-    memset(h, 0, sizeof(*h));
-    if (t->n <= first)
-        ERR("HAND needs off, wrench or switch");
-    const char *mode = t->tok[first];
-    if (strcasecmp(mode, "off") == 0) {
-        h->mode = HAL_HAND_OFF;
-    } else if (strcasecmp(mode, "wrench") == 0) {
-        h->mode = HAL_HAND_WRENCH;
-        h->switch_pressed = 1;
-        if (need_nums(t, first + 1, 6, h->wrench, err, errlen, "HAND wrench") != 0)
-            return -1;
-        for (int i = 0; i < 6; i++)
-            if (!isfinite(h->wrench[i]))
-                ERR("HAND wrench: values must be finite");
-    } else if (strcasecmp(mode, "switch") == 0) {
-        double v;
-        if (need_nums(t, first + 1, 1, &v, err, errlen, "HAND switch") != 0)
-            return -1;
-        h->mode = HAL_HAND_OFF;
-        h->switch_pressed = v != 0.0;
-    } else {
-        ERR("HAND: unknown mode '%s'", mode);
-    }
-    return 0;
 }
 
 static int parse_line(char *line, scenario_event *ev, char *err, size_t errlen)
@@ -519,7 +537,12 @@ static int parse_line(char *line, scenario_event *ev, char *err, size_t errlen)
         rest.tok[rest.n++] = t.tok[i];
     if (strcasecmp(rest.tok[0], "HAND") == 0) {
         ev->kind = EV_HAND;
-        return parse_hand(&rest, 1, &ev->hand, err, errlen);
+        int next = 0;
+        if (parse_hand(&rest, 1, &ev->hand, &next, err, errlen) != 0)
+            return -1;
+        if (next < rest.n)
+            ERR("HAND: unexpected '%s'", rest.tok[next]);
+        return 0;
     }
     if (strcasecmp(rest.tok[0], "HOST") == 0) {
         double h;

@@ -28,7 +28,12 @@
  *     SET ik dls|adjoint
  *     SET tcp X Y Z ROLL PITCH YAW
  *     SET tool MASS_KG COMX COMY COMZ
- *     GVF ... | TRK ...      (parsed; refused by this build)
+ *     SET hand off|wrench FX FY FZ MX MY MZ|switch 0|1
+ *                            the simulated hand as a command (SET_HAND): what
+ *                            a host sends over DDS; same effect as HAND, but
+ *                            taken by the cycle in order with the commands
+ *     GVF ...                a guidance virtual fixture (docs/fixtures.md)
+ *     TRK ...                (parsed; refused by this build)
  *     HAND off | HAND wrench FX FY FZ MX MY MZ (N, N m) | HAND switch 0|1
  *     HOST N                 following commands come from host N (tests of
  *                            the ownership rule)

@@ -32,6 +32,8 @@ typedef struct {
     double tcp_p[3];             /* [m] */
     double tcp_q[4];             /* w x y z */
     double wrench[6];            /* FT wrench at the TCP, TCP frame [N, N m] */
+    double wrench_sensor[6];     /* the calibrated reading before bias and dead load,
+                                    sensor frame [N, N m] (the tool calibration's input) */
     uint32_t faults;             /* latched fault flags (runtime_fault bits) */
     uint32_t safety;             /* safety flags of this cycle */
     uint32_t drive_bits;         /* OR of the drives' status bits */

@@ -33,6 +33,31 @@
  * chosen so that the self-motion turns W1 the short way to where d is
  * orthogonal to w' (the component of w' along d shrinks to zero), and with
  * dt set the step stops there instead of overshooting.
+ *
+ * With memory (pa10_ik_adjoint_step, a kin_adjoint_state per controller):
+ * the same cases, but the decisions that a closed loop cannot take afresh in
+ * every cycle are kept from one cycle to the next (6.4.4: "special care must
+ * be taken in order to preserve the correct joint velocity direction"):
+ *
+ *   |f_wrist| > band (eps_wrist; 2 eps_wrist while a decision is held):
+ *        as above (6.59), and the memory is cleared.
+ *   |f_wrist| <= band: the sign of s5 is not trusted (in a closed loop the
+ *        drives' compliance under the hand's push moves W2 by ~2e-3 rad, so
+ *        sgn(det J) of (6.59) would flip with every wobble of W2). Held: the
+ *        W1 angle q4* where the commanded direction is of type B (the zero of
+ *        the singular component that the self-motion turns to; chosen the
+ *        short way when the self-motion starts, then followed as the command
+ *        changes; given up only if the other zero becomes nearer by more
+ *        than 60 deg):
+ *        |g| small (entry eps_type_b, exit 4 eps_type_b) ---> ADJ_TYPE_B
+ *              (6.58)/(6.66): W2 leaves the singularity on the side that
+ *              belongs to q4*, whatever the measured sign of s5
+ *        (6.53)/(6.54) with sigma = sgn(det J) turns W1 toward q4*
+ *              (the measured s5 lies on that side) -> ADJ_EXACT / ADJ_RESTRICTED
+ *              (J qdot parallel to x: the TCP follows the command)
+ *        otherwise --------------------------------------------> ADJ_TYPE_A
+ *              the self-motion (6.65) toward q4*, braked at qdd_self so
+ *              that it lands there (no overshoot, no reversal)
  */
 #ifndef MODICAS_KIN_IK_H
 #define MODICAS_KIN_IK_H
@@ -81,11 +106,25 @@ typedef struct {
                                for; the type-A self-motion is clipped so that
                                it does not overshoot the pose where the relation
                                becomes type B. 0: no clipping. */
+    double qdd_self;        /* with memory (pa10_ik_adjoint_step) and dt > 0:
+                               the type-A self-motion brakes at this W1
+                               deceleration [rad/s^2] to land on q4*; 0: only
+                               the one-cycle clip */
 } kin_adjoint_params;
 
 /* Defaults: qdot_max = 1.0 rad/s at v_max = 0.25, eps_wrist = 1e-9,
-  * eps_type_b = 1e-6, dt = 0 (set dt to the control period). */
+  * eps_type_b = 1e-6, dt = 0 (set dt to the control period), qdd_self = 0. */
 void kin_adjoint_params_default(kin_adjoint_params *p);
+
+/* What pa10_ik_adjoint_step keeps between cycles (see the diagram above).
+ * Plain data, no allocation; zero (kin_adjoint_state_init) is "nothing held". */
+typedef struct {
+    int held;            /* 1: q4_target is held (the wrist is in the band) */
+    int type_b;          /* the last call in the band was of type B */
+    double q4_target;    /* q4* [rad]: W1 angle where the command is of type B */
+} kin_adjoint_state;
+
+void kin_adjoint_state_init(kin_adjoint_state *s);
 
 typedef enum {
     ADJ_ZERO = 0,        /* x = 0: qdot = 0 */
@@ -112,6 +151,15 @@ typedef struct {
 int pa10_ik_adjoint(const pa10_kin_params *kp, const pa10_fk *fk, pa10_point point,
                     const kin_adjoint_params *ap, const kin_vec6 *x, kin_vec6 *qdot,
                     kin_adjoint_info *info);
+
+/*
+ * The same for a controller that calls it every cycle, with the memory st
+ * (NULL: exactly pa10_ik_adjoint). Deterministic: the result depends on the
+ * arguments and *st only. st is updated only on KIN_OK.
+ */
+int pa10_ik_adjoint_step(const pa10_kin_params *kp, const pa10_fk *fk, pa10_point point,
+                         const kin_adjoint_params *ap, const kin_vec6 *x, kin_vec6 *qdot,
+                         kin_adjoint_info *info, kin_adjoint_state *st);
 
 #ifdef __cplusplus
 }

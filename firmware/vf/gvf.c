@@ -24,6 +24,9 @@ void gvf_params_default(gvf_params *gp)
     gp->a_blend = 1.0;
     gp->alpha_blend = 2.0;
     gp->spline_hyst = 2e-3;
+    gp->wrist_band = 5e-3;
+    gp->type_b_tol = 2e-3;
+    gp->a_self = 1.75;
 }
 
 static int pos(double x)
@@ -55,6 +58,10 @@ int gvf_params_check(const gvf_params *gp, char *why, size_t why_len)
         return ctl_reject(why, why_len, CTL_E_INVAL, "GVF: bad blend parameters");
     if (!nonneg(gp->spline_hyst))
         return ctl_reject(why, why_len, CTL_E_INVAL, "GVF: spline_hyst must be >= 0");
+    if (!nonneg(gp->wrist_band) || gp->wrist_band > 0.1 || !nonneg(gp->type_b_tol) ||
+        gp->type_b_tol > 0.1 || !pos(gp->a_self))
+        return ctl_reject(why, why_len, CTL_E_INVAL,
+                          "GVF: wrist_band, type_b_tol must be in [0, 0.1], a_self > 0");
     return CTL_OK;
 }
 
@@ -373,7 +380,33 @@ int gvf_step(gvf_state *s, const ctl_params *p, const gvf_params *gp, const ctl_
     }
     ctl_ik_method m = gvf_ik_method(sp);
     inf.ik = (uint8_t)m;
-    if (ctl_ik(p, m, fk, &x, &qd) != CTL_OK) {
+    int ik_rc;
+    if (m == CTL_IK_ADJOINT) {
+        /* With memory: the escape from the wrist singularity is decided
+         * once, not afresh in every cycle (kin_ik.h). The band and the
+         * type-B tolerance are those of a closed loop with a hand on the
+         * handle (gvf_params); never tighter than the library's. */
+        kin_adjoint_params ap = p->adj;
+        kin_adjoint_info ai = { ADJ_ZERO, 0.0, 0.0, 1, 0.0 };
+        ap.dt = p->dt;
+        if (gp->wrist_band > ap.eps_wrist)
+            ap.eps_wrist = gp->wrist_band;
+        if (gp->type_b_tol > ap.eps_type_b)
+            ap.eps_type_b = gp->type_b_tol;
+        ap.qdd_self = gp->a_self;
+        if (p->qdd_max[3] < ap.qdd_self)
+            ap.qdd_self = p->qdd_max[3];
+        if (p->qdd_max[5] < ap.qdd_self)
+            ap.qdd_self = p->qdd_max[5];
+        ik_rc = pa10_ik_adjoint_step(&p->kin, fk, PA10_POINT_TCP, &ap, &x, &qd, &ai, &s->adj) ==
+                        KIN_OK
+                    ? CTL_OK
+                    : CTL_E_KIN;
+        inf.adj_kind = (uint8_t)ai.kind;
+    } else {
+        ik_rc = ctl_ik(p, m, fk, &x, &qd);
+    }
+    if (ik_rc != CTL_OK) {
         s->x_prev = zero6;
         rc = CTL_E_KIN;
         goto fill;

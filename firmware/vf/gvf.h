@@ -41,7 +41,10 @@
  *  10. curved walls: the predicted step is kept inside (vf_correct_curved)
  *  11. the limit of 6 again (the compensation added to the twist)
  *  12. inverse: spec.ik (AUTO: DLS for unconstrained guidance, FREE + FREE,
- *      the adjoint Jacobian for every constrained fixture, thesis 6.6)
+ *      the adjoint Jacobian for every constrained fixture, thesis 6.6). The
+ *      adjoint runs with memory (pa10_ik_adjoint_step): inside wrist_band
+ *      the escape from the wrist singularity (type-A self-motion to the
+ *      type-B pose, then type B) keeps the direction chosen when it began
  *
  * State diagram:
  *
@@ -79,6 +82,7 @@
 #include <stdint.h>
 
 #include "control/ctl_params.h"
+#include "kin/kin_ik.h"
 #include "vf/vf_fixture.h"
 #include "vf/vf_law.h"
 #include "vf/vf_spec.h"
@@ -106,6 +110,14 @@ typedef struct {
     double a_blend;      /* slew limit of the linear twist while blending [m/s^2] */
     double alpha_blend;  /* of the angular twist [rad/s^2] */
     double spline_hyst;  /* spline tracking hysteresis [m] */
+    /* The adjoint inverse in the loop (kin_ik.h, pa10_ik_adjoint_step): */
+    double wrist_band;   /* |s5| below which the wrist is treated as singular
+                            and the escape decision is held [-] */
+    double type_b_tol;   /* |g| / |t| below which the command counts as type B
+                            at the wrist singularity [-] */
+    double a_self;       /* deceleration of the type-A self-motion as it lands
+                            on the type-B pose [rad/s^2] (also <= qdd_max of
+                            W1 and W3) */
 } gvf_params;
 
 /* Defaults (docs/fixtures.md gives the reasons): k_force 0.005 m/(N s)
@@ -113,7 +125,11 @@ typedef struct {
  * rad/(N m s), dead bands 0.5 N / 0.05 N m, w_max 0.5 rad/s, a_brake
  * 0.5 m/s^2, alpha_brake 1 rad/s^2, overload 150 N / 15 N m, ref 1 m / 1 rad
  * (the thesis's (5.19) numerically), blend 0.3 s at 1 m/s^2 / 2 rad/s^2,
- * hysteresis 2 mm. */
+ * hysteresis 2 mm; adjoint: wrist band 5e-3 (0.29 deg; while a decision is
+ * held 0.57 deg: the hand's push deflects W2 through the drives' compliance
+ * by ~2 mrad at 4-10 N and ~4 mrad at 8-20 N on the plant, see
+ * docs/kinematics.md), type-B tolerance 2e-3 (0.11 deg of W1), self-motion
+ * deceleration 1.75 rad/s^2 (half the wrist's qdd_max). */
 void gvf_params_default(gvf_params *gp);
 
 /* CTL_OK or CTL_E_INVAL + why. */
@@ -143,7 +159,7 @@ typedef struct {
     uint8_t comp_pos;      /* vf_active of the position block */
     uint8_t comp_ori;      /* of the orientation block */
     uint8_t ik;            /* ctl_ik_method used */
-    uint8_t pad;
+    uint8_t adj_kind;      /* the adjoint's kin_adjoint_case (ik = adjoint) */
     uint16_t con_pos;      /* bit masks of the constraints that acted */
     uint16_t con_ori;
 } gvf_info;
@@ -155,6 +171,8 @@ typedef struct {
     int released;          /* the switches were released: the next press blends */
     double t_set;          /* controller time of the last start/set [s] */
     kin_vec6 x_prev;       /* last commanded twist */
+    kin_adjoint_state adj; /* the adjoint's held escape decision (kin_ik.h);
+                              reset by gvf_start, kept across gvf_set */
 } gvf_state;
 
 /*

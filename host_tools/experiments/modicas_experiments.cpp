@@ -219,6 +219,7 @@ struct Experiment {
 struct RunOut {
   std::vector<telemetry_sample> tel;
   std::vector<std::array<double, 4>> hand;  // per sample: progress, fx, fy, fz
+  std::vector<int> adj;                      // per sample: the adjoint's case (kin_adjoint_case)
   std::vector<ack> acks;
   double t_release = 0;
   int legs = 0, stuck = 0;
@@ -242,6 +243,7 @@ void poll_hand(void *user, cpm *parser, double) {
   double t = rt->t;
   if (t < d->ex->t_gvf || d->out->tel.empty()) return;
   const telemetry_sample &s = d->out->tel.back();
+  d->out->adj.back() = rt->rob.ginfo.ik == CTL_IK_ADJOINT ? rt->rob.ginfo.adj_kind : -1;
   hal_hand h{};
   h.mode = HAL_HAND_WRENCH;
   if (!d->done) {
@@ -317,6 +319,7 @@ RunOut run_one(const Experiment &ex, double rate) {
     RunOut *o = static_cast<RunOut *>(u);
     o->tel.push_back(*s);
     o->hand.push_back({NAN, 0, 0, 0});
+    o->adj.push_back(-1);
   };
   eo.poll = poll_hand;
   eo.poll_user = &drv;
@@ -340,16 +343,38 @@ struct Metrics {
   double mean_pos = 0, max_pos = 0, mean_ori = 0, max_ori = 0;  // [mm], [deg]
   double travel = 0, v_mean = 0;  // progress range, mean TCP speed [mm/s]
   int n = 0;
+  // the wrist (6.5): sign changes of the commanded qd4 / qd6 outside +-3 deg/s
+  // (the chatter of 6.5.2 was a +-15 deg/s square wave), cycles of the
+  // adjoint's type A / type B, time from the hand's first push until the TCP
+  // has moved 10 mm along the fixture (-1: never)
+  int flips4 = 0, flips6 = 0, type_a = 0, type_b = 0;
+  double t_escape = -1;
 };
+
+int sign_changes(const std::vector<double> &x, double thr) {
+  int n = 0, last = 0;
+  for (double v : x) {
+    int s = v > thr ? 1 : (v < -thr ? -1 : 0);
+    if (s && last && s != last) n++;
+    if (s) last = s;
+  }
+  return n;
+}
 
 Metrics metrics(const Experiment &ex, const RunOut &r) {
   Metrics m;
   double sp = 0, so = 0, vs = 0;
   int nv = 0;
   double pmin = 1e9, pmax = -1e9;
+  std::vector<double> qd4, qd6;
   for (size_t i = 0; i < r.tel.size(); i++) {
     const auto &s = r.tel[i];
     if (s.t < ex.t_gvf || s.t > r.t_release || s.substate != ROB_GVF) continue;
+    qd4.push_back(s.qd_cmd[3] / DEG);
+    qd6.push_back(s.qd_cmd[5] / DEG);
+    if (r.adj[i] == ADJ_TYPE_A) m.type_a++;
+    if (r.adj[i] == ADJ_TYPE_B) m.type_b++;
+    if (m.t_escape < 0 && !std::isnan(r.hand[i][0]) && std::fabs(r.hand[i][0]) > 0.01) m.t_escape = s.t - ex.t_hand;
     double ep = s.vf_e_pos * 1e3, eo = s.vf_e_ori / DEG;
     sp += ep;
     so += eo;
@@ -372,6 +397,8 @@ Metrics metrics(const Experiment &ex, const RunOut &r) {
     m.mean_ori = so / m.n;
   }
   m.travel = pmax > pmin ? pmax - pmin : 0;
+  m.flips4 = sign_changes(qd4, 3.0);
+  m.flips6 = sign_changes(qd6, 3.0);
   m.v_mean = nv ? vs / nv : 0;
   return m;
 }
@@ -382,7 +409,7 @@ void write_csv(const std::string &path, const RunOut &r, double rate) {
   std::fprintf(f,
                "t_s,gvf,x_mm,y_mm,z_mm,roll_deg,pitch_deg,yaw_deg,e_pos_mm,e_ori_deg,"
                "q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,qd1_deg_s,qd2_deg_s,qd3_deg_s,"
-               "qd4_deg_s,qd5_deg_s,qd6_deg_s,progress,hand_fx_n,hand_fy_n,hand_fz_n,flags,comp\n");
+               "qd4_deg_s,qd5_deg_s,qd6_deg_s,progress,hand_fx_n,hand_fy_n,hand_fz_n,flags,comp,adj\n");
   int dec = std::max(1, (int)std::lround(rate / 200.0));
   for (size_t i = 0; i < r.tel.size(); i += dec) {
     const auto &s = r.tel[i];
@@ -396,8 +423,8 @@ void write_csv(const std::string &path, const RunOut &r, double rate) {
     for (int j = 0; j < 6; j++) std::fprintf(f, ",%.5f", s.q[j] / DEG);
     for (int j = 0; j < 6; j++) std::fprintf(f, ",%.5f", s.qd[j] / DEG);
     const auto &h = r.hand[i];
-    std::fprintf(f, ",%.6f,%.4f,%.4f,%.4f,%u,%u\n", std::isnan(h[0]) ? 0.0 : h[0], h[1], h[2], h[3],
-                 s.gvf_flags, s.gvf_comp);
+    std::fprintf(f, ",%.6f,%.4f,%.4f,%.4f,%u,%u,%d\n", std::isnan(h[0]) ? 0.0 : h[0], h[1], h[2], h[3],
+                 s.gvf_flags, s.gvf_comp, r.adj[i]);
   }
   std::fclose(f);
 }
@@ -801,6 +828,8 @@ int main(int argc, char **argv) {
       if (!r.error.empty()) failures++;
       std::string csv = rdir + "/" + e->name + ".csv";
       write_csv(out_dir + "/" + csv, r, rate);
+      json wrist = {{"qd4_sign_changes", m.flips4}, {"qd6_sign_changes", m.flips6},
+                    {"type_a_cycles", m.type_a}, {"type_b_cycles", m.type_b}, {"t_escape_s", m.t_escape}};
       json mj;
       if (e->table == "table_6_1" || e->table == "table_6_2")
         mj = {{"max_pos_mm", m.max_pos}, {"mean_pos_mm", m.mean_pos}, {"max_ori_deg", m.max_ori}, {"mean_ori_deg", m.mean_ori}};
@@ -827,7 +856,8 @@ int main(int argc, char **argv) {
                       {"hand_legs", {e->hand.lo, e->hand.hi}},
                       {"sim_s", r.sim}, {"wall_s", r.wall}, {"error", r.error},
                       {"metrics", {{"mean_pos_mm", m.mean_pos}, {"max_pos_mm", m.max_pos}, {"mean_ori_deg", m.mean_ori},
-                                   {"max_ori_deg", m.max_ori}, {"travel", m.travel}, {"mean_speed_mm_s", m.v_mean}, {"samples", m.n}}}});
+                                   {"max_ori_deg", m.max_ori}, {"travel", m.travel}, {"mean_speed_mm_s", m.v_mean}, {"samples", m.n}}},
+                      {"wrist", e->section.rfind("6.5", 0) == 0 ? wrist : json()}});
       rows.push_back({e->name, e->section, e->variant, rate, m, r.error});
     }
   }

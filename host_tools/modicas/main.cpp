@@ -38,6 +38,8 @@ extern "C" {
 #include "libmodicas.h"
 }
 
+#include "calibrate_tool.hpp"
+
 using json = nlohmann::json;
 
 namespace {
@@ -306,6 +308,18 @@ std::string get_text(const std::string &var, const json &j) {
       << " us  compute max " << j["compute_max_s"].get<double>() * 1e6 << " us";
   }
   return o.str();
+}
+
+// The name `modicas get` takes for a GET variable (NULL if none).
+const char *get_var_name(int var) {
+  switch (var) {
+  case VAR_JOINTS: return "joints";
+  case VAR_TCP: return "tcp";
+  case VAR_STATE: return "state";
+  case VAR_WRENCH: return "wrench";
+  case VAR_TIMING: return "timing";
+  default: return nullptr;
+  }
 }
 
 int do_get(const Global &g, const std::string &var) {
@@ -662,13 +676,28 @@ int do_run(const Global &g, const std::string &path) {
       } else if (rc != MODICAS_OK) {
         j["error"] = e;
       }
-      if (rc == MODICAS_OK && s.c.kind == CMD_GET) j["data"] = std::vector<double>(res.done.data, res.done.data + res.done.ndata);
+      if (rc == MODICAS_OK && s.c.kind == CMD_GET) {
+        j["data"] = std::vector<double>(res.done.data, res.done.data + res.done.ndata);  // SI, wire order
+        if (const char *vn = get_var_name(s.c.u.get.var)) {
+          try {
+            j["value"] = get_json(vn, res);  // as `modicas get VAR --json` (mm, deg)
+          } catch (const std::exception &) {
+          }
+        }
+      }
       std::cout << j.dump() << std::endl;
     } else {
       if (rc == MODICAS_OK) {
         std::cout << path << ":" << s.line << ": " << s.text << ": done";
-        if (s.c.kind == CMD_GET)
-          for (int i = 0; i < res.done.ndata; i++) std::cout << " " << res.done.data[i];
+        if (s.c.kind == CMD_GET) {
+          const char *vn = get_var_name(s.c.u.get.var);
+          try {
+            if (!vn) throw std::runtime_error("unknown variable");
+            std::cout << ": " << get_text(vn, get_json(vn, res));
+          } catch (const std::exception &) {
+            for (int i = 0; i < res.done.ndata; i++) std::cout << " " << res.done.data[i];
+          }
+        }
         std::cout << std::endl;
       } else if (rc == MODICAS_E_REFUSED) {
         std::cerr << path << ":" << s.line << ": " << s.text << ": refused: " << cmd_error_name(res.done.code)
@@ -777,6 +806,86 @@ std::vector<double> scaled(std::vector<double> v, double k, size_t from = 0, siz
   return v;
 }
 
+
+// ---- calibrate-tool ---------------------------------------------------------------------------
+
+struct CalibCli {
+  CalibrateToolOptions o;
+  std::string out, name = "tool";
+  bool apply = false;
+};
+
+int do_calibrate_tool(const Global &g, CalibCli &c) {
+  if (c.name.empty() || c.name.size() >= FTS_TOOL_NAME_LEN || c.name.find_first_of(" \t\r\n=;#") != std::string::npos)
+    throw CLI::ValidationError("--name", "a word of 1.." + std::to_string(FTS_TOOL_NAME_LEN - 1) +
+                                             " characters without blanks, '=', ';' or '#'");
+  Session s;
+  std::string err;
+  int rc = open_session(g, true, s, err);
+  if (rc != MODICAS_OK) {
+    report_error(g, rc, err);
+    return exit_of(rc);
+  }
+  c.o.verbose = c.o.verbose || !g.json;
+  CalibrateToolResult r;
+  rc = calibrate_tool(s.m, c.o, &r, &err);
+  if (rc != MODICAS_OK) {
+    report_error(g, rc, "calibrate-tool: " + err);
+    return exit_of(rc);
+  }
+  std::snprintf(r.tool.name, sizeof r.tool.name, "%s", c.name.c_str());
+  char quality[512], text[2048];
+  if (tool_calib_format_quality(&r.res, r.poses, quality, sizeof quality) != 0 ||
+      fts_tool_format(&r.tool, quality, text, sizeof text) != 0) {
+    report_error(g, MODICAS_E_USAGE, "calibrate-tool: the tool record does not fit its buffer");
+    return kExitUsage;
+  }
+  if (!c.out.empty()) {
+    std::ofstream f(c.out);
+    if (!(f << text) || !f.flush()) {
+      report_error(g, MODICAS_E_USAGE, "calibrate-tool: cannot write " + c.out);
+      return kExitUsage;
+    }
+  }
+  if (c.apply) {
+    std::vector<double> mass{r.tool.mass}, com{r.tool.com[0], r.tool.com[1], r.tool.com[2]};
+    modicas_result res;
+    char e[512] = "";
+    std::vector<proto_named> v{nv("mass", mass), nv("com", com)};
+    rc = modicas_send_named(s.m, "SET_TOOL", v.data(), static_cast<int>(v.size()), 0, timeout_for(g, false), &res, e,
+                            sizeof e);
+    if (rc != MODICAS_OK) {
+      report_error(g, rc, std::string("calibrate-tool: SET tool: ") +
+                              (rc == MODICAS_E_REFUSED ? res.done.reason : e));
+      return exit_of(rc);
+    }
+  }
+  const tool_calib_result &q = r.res;
+  std::vector<double> com_mm{r.tool.com[0] * 1e3, r.tool.com[1] * 1e3, r.tool.com[2] * 1e3};
+  std::vector<double> bias_f{q.bias[0], q.bias[1], q.bias[2]}, bias_m{q.bias[3], q.bias[4], q.bias[5]};
+  std::vector<double> sd_com_mm{q.sd_com[0] * 1e3, q.sd_com[1] * 1e3, q.sd_com[2] * 1e3};
+  if (g.json) {
+    json j{{"result", "done"},       {"name", c.name},           {"mass_kg", r.tool.mass},
+           {"com_mm", com_mm},       {"bias_f_n", bias_f},       {"bias_m_nm", bias_m},
+           {"sd_mass_kg", q.sd_mass}, {"sd_com_mm", sd_com_mm},  {"rms_force_n", q.rms_force},
+           {"rms_torque_nm", q.rms_torque}, {"samples", q.n},    {"poses", r.poses},
+           {"target_time_s", r.target_time_s}, {"applied", c.apply}};
+    if (!c.out.empty()) j["file"] = c.out;
+    std::cout << j.dump() << std::endl;
+  } else {
+    std::printf("tool calibration (Heindl): %d poses, %d samples, %.1f s of target time\n", r.poses, q.n,
+                r.target_time_s);
+    std::printf("  mass            %9.5f kg     (1 sigma %.2g kg)\n", r.tool.mass, q.sd_mass);
+    std::printf("  centre of mass  %8.3f %8.3f %8.3f mm, flange frame (1 sigma %.2g %.2g %.2g mm)\n", com_mm[0],
+                com_mm[1], com_mm[2], sd_com_mm[0], sd_com_mm[1], sd_com_mm[2]);
+    std::printf("  sensor bias     F %7.3f %7.3f %7.3f N   M %7.4f %7.4f %7.4f N m\n", bias_f[0], bias_f[1],
+                bias_f[2], bias_m[0], bias_m[1], bias_m[2]);
+    std::printf("  residual (rms)  %.3f N, %.4f N m per component\n", q.rms_force, q.rms_torque);
+    if (!c.out.empty()) std::printf("written to %s ([fts] tool_file = %s for later starts)\n", c.out.c_str(), c.out.c_str());
+    if (c.apply) std::printf("applied: SET tool %.5f kg\n", r.tool.mass);
+  }
+  return kExitDone;
+}
 }  // namespace
 
 int main(int argc, char **argv) {
@@ -888,8 +997,10 @@ int main(int argc, char **argv) {
   std::string set_var;
   std::vector<std::string> set_args;
   auto *c_set = app.add_subcommand("set", "SET: ik dls|adjoint | tcp X Y Z ROLL PITCH YAW [mm, deg] | "
-                                          "tool MASS_KG COMX COMY COMZ [mm]");
-  c_set->add_option("VAR", set_var, "ik, tcp or tool")->required();
+                                          "tool MASS_KG COMX COMY COMZ [mm] |\n"
+                                          "hand off|wrench FX FY FZ MX MY MZ [N, N m, base frame]|switch 0|1 "
+                                          "(the simulated surgeon; a simulated plant only)");
+  c_set->add_option("VAR", set_var, "ik, tcp, tool or hand")->required();
   c_set->add_option("VALUES", set_args, "the values");
   c_set->callback([&] {
     action = [&] {
@@ -909,9 +1020,42 @@ int main(int argc, char **argv) {
         std::vector<double> mass{v[0]}, com{v[1] * 1e-3, v[2] * 1e-3, v[3] * 1e-3};
         return send_named(g, "SET_TOOL", {nv("mass", mass), nv("com", com)}, false);
       }
-      throw CLI::ValidationError("set", "VAR is ik, tcp or tool");
+      if (set_var == "hand") {
+        // the simulated surgeon (a simulated plant only): the syntax of a scenario HAND line
+        std::string line = "SET hand";
+        for (const auto &a : set_args) line += " " + a;
+        command c;
+        char e[256] = "";
+        if (scenario_parse_command(line.c_str(), &c, e, sizeof e) != 0) throw CLI::ValidationError("set hand", e);
+        std::vector<double> mode{c.u.set.v[0]}, f{c.u.set.v[1], c.u.set.v[2], c.u.set.v[3]},
+            m{c.u.set.v[4], c.u.set.v[5], c.u.set.v[6]}, sw{c.u.set.v[7]};
+        return send_named(g, "SET_HAND", {nv("mode", mode), nv("f", f), nv("m", m), nv("switches", sw)}, false);
+      }
+      throw CLI::ValidationError("set", "VAR is ik, tcp, tool or hand");
     };
   });
+
+  // calibrate-tool
+  CalibCli calib;
+  auto *c_cal = app.add_subcommand(
+      "calibrate-tool",
+      "the tool calibration (Heindl, thesis 5.1): INIT/START/UNLOCK as needed, then 12 wrist poses around\n"
+      "home (slow PTPs), the sensor averaged at each; prints mass, centre of mass [mm], bias, residuals.\n"
+      "Nobody may touch the handle meanwhile.");
+  c_cal->add_option("--config", calib.o.config, "the configuration file modicasd runs with (sensor frame, limits)")
+      ->check(CLI::ExistingFile);
+  c_cal->add_option("--out", calib.out, "write the per-tool file ([fts] tool_file) here");
+  c_cal->add_option("--name", calib.name, "the tool's name in the file (default tool)");
+  c_cal->add_flag("--apply", calib.apply, "SET tool with the estimate at once");
+  c_cal->add_option("--home", calib.o.home_deg, "move here first and turn the wrist around it [deg] (default: where "
+                                                "the arm stands)")
+      ->expected(6);
+  c_cal->add_option("--settle", calib.o.settle_s, "wait after each move [s] (default 0.5)")->check(CLI::Range(0.0, 60.0));
+  c_cal->add_option("--collect", calib.o.collect_s, "averaging per pose [s] (default 1)")->check(CLI::Range(0.01, 600.0));
+  c_cal->add_option("--vmax", calib.o.vmax_deg_s, "PTP joint speed [deg/s] (default 20)")->check(CLI::Range(0.1, 90.0));
+  c_cal->add_option("--amax", calib.o.amax_deg_s2, "PTP joint acceleration [deg/s^2] (default 40)")
+      ->check(CLI::Range(0.1, 500.0));
+  c_cal->callback([&] { action = [&] { return do_calibrate_tool(g, calib); }; });
 
   // jvel / cvel
   std::vector<std::string> vel_args;

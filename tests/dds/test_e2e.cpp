@@ -17,6 +17,7 @@
 
 extern "C" {
 #include "core/runtime.h"
+#include "fts/fts_tool.h"
 #include "libmodicas.h"
 }
 
@@ -317,6 +318,93 @@ TEST(E2E, AHostKilledDuringJvelStopsTheArmWithinTheLease) {
   EXPECT_EQ(parse(r.out)["code"], "FAULT_ACTIVE") << r.out;
   EXPECT_EQ(m({"reset"}).code, 0);
   EXPECT_EQ(m({"start"}).code, 0);
+  EXPECT_EQ(m({"exit"}).code, 0);
+  EXPECT_EQ(d.p.wait(10), 0) << d.p.err();
+}
+
+// modicas calibrate-tool against a plant that carries another tool than the
+// controller believes ([sim] tool_mass_kg / tool_com_mm, sensor noise
+// 0.05 N): the estimate must be the plant's true tool, the file must load,
+// and after --apply the compensated wrench at rest must be ~0 at a pose
+// where the wrong tool left a clear error.
+TEST(E2E, CalibrateToolFindsThePlantsTrueTool) {
+  const unsigned D = 73;
+  const double m_true = 0.8, com_true[3] = {12, -8, 75};  // kg, mm (flange frame)
+  std::string cfg = dds_test::tmpdir() + "/calib.ini", out = dds_test::tmpdir() + "/probe_tool.ini";
+  {
+    std::ofstream f(cfg);
+    f << "[sim]\ntool_mass_kg = 0.8\ntool_com_mm = 12 -8 75\nfts_noise_n = 0.05\n";
+  }
+  std::remove(out.c_str());
+  Daemon d(D, {"--config", cfg, "--pace", "8"});
+  auto m = [&](std::vector<std::string> a, double timeout = 120) { return run(cli(D, a), timeout); };
+  auto wrench_norm = [&] {
+    auto r = m({"get", "wrench", "--json"});
+    json j = parse(r.out);
+    if (!j.contains("f_n")) return -1.0;
+    double n = 0;
+    for (int i = 0; i < 3; i++) n += std::pow(j["f_n"][i].get<double>(), 2);
+    return std::sqrt(n);
+  };
+  const std::vector<std::string> other_pose = {"ptp", "0", "30", "90", "40", "30", "-60", "--wait"};
+
+  // The controller's tool (0.15 kg) is wrong: at another orientation than
+  // the start tare's the hand wrench shows it.
+  ASSERT_EQ(m({"init"}).code, 0) << d.p.err();
+  ASSERT_EQ(m({"start"}).code, 0);
+  ASSERT_EQ(m({"unlock"}).code, 0);
+  ASSERT_EQ(m(other_pose).code, 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const double before = wrench_norm();
+  EXPECT_GT(before, 1.0) << "the wrong tool should show at this pose";
+
+  // Usage errors: nothing moves.
+  EXPECT_EQ(m({"calibrate-tool", "--name", "a b"}).code, 2);
+  EXPECT_EQ(m({"calibrate-tool", "--home", "1", "2"}).code, 2);
+
+  auto r = m({"calibrate-tool", "--config", cfg, "--out", out, "--name", "probe", "--apply", "--home", "0", "30",
+              "90", "0", "60", "0", "--json"},
+             300);
+  ASSERT_EQ(r.code, 0) << r.out << r.err << d.p.err();
+  json j = parse(r.out);
+  ASSERT_EQ(j["result"], "done") << r.out;
+  EXPECT_NEAR(j["mass_kg"].get<double>(), m_true, 0.01 * m_true) << r.out;
+  for (int i = 0; i < 3; i++) EXPECT_NEAR(j["com_mm"][i].get<double>(), com_true[i], 1.0) << r.out;
+  EXPECT_GT(j["samples"].get<int>(), 5000) << r.out;
+  EXPECT_EQ(j["poses"].get<int>(), 12);
+  EXPECT_LT(j["rms_force_n"].get<double>(), 0.1) << "the residual is the sensor noise (0.05 N)";
+
+  // The per-tool file loads as HPL-FTS would load it.
+  fts_tool t;
+  char err[256] = "";
+  ASSERT_EQ(fts_tool_load_file(out.c_str(), &t, err, sizeof err), FTS_TOOL_OK) << err;
+  EXPECT_STREQ(t.name, "probe");
+  EXPECT_NEAR(t.mass, j["mass_kg"].get<double>(), 1e-6);
+  EXPECT_NEAR(t.com[2] * 1e3, j["com_mm"][2].get<double>(), 1e-4);
+
+  // Applied: at the same other pose the compensated wrench is ~0 now.
+  ASSERT_EQ(m(other_pose).code, 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const double after = wrench_norm();
+  std::printf("[ calib    ] |F| at rest, other pose: %.3f N with the wrong tool, %.4f N after calibrate-tool "
+              "--apply; mass %.5f kg, com %.3f %.3f %.3f mm, %d samples\n",
+              before, after, j["mass_kg"].get<double>(), j["com_mm"][0].get<double>(), j["com_mm"][1].get<double>(),
+              j["com_mm"][2].get<double>(), j["samples"].get<int>());
+  EXPECT_GE(after, 0.0);
+  EXPECT_LT(after, 0.1);
+
+  // The simulated surgeon from the host: a 5 N push shows as 5 N (the arm
+  // is in PTP, which holds its target against the push), then let go.
+  EXPECT_EQ(m({"set", "hand", "push", "1"}).code, 2);
+  EXPECT_EQ(m({"set", "hand", "wrench", "1", "2"}).code, 2);
+  r = m({"set", "hand", "wrench", "0", "0", "-5", "0", "0", "0", "--json"});
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_NEAR(wrench_norm(), 5.0, 0.1);
+  ASSERT_EQ(m({"set", "hand", "off"}).code, 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_LT(wrench_norm(), 0.1);
+
   EXPECT_EQ(m({"exit"}).code, 0);
   EXPECT_EQ(d.p.wait(10), 0) << d.p.err();
 }

@@ -208,7 +208,7 @@ TEST(Proto, EveryCommandInstanceRoundTrips) {
     }
     n++;
   }
-  EXPECT_EQ(n, 25);
+  EXPECT_EQ(n, 26);
 }
 
 TEST(Proto, EveryAckAndTelemetryPacketRoundTrips) {

@@ -16,6 +16,7 @@ extern "C" {
 #include "comm/cpm_packet.h"
 #include "comm/proto.h"
 #include "core/config.h"
+#include "core/scenario.h"
 #include "core/runtime.h"
 }
 
@@ -296,6 +297,73 @@ TEST(ProtoCpm, StartWithAConfigurationSetsTheLoops) {
   EXPECT_FALSE(t.rt->task[TASK_HPL_FTS].enabled);
   EXPECT_FALSE(t.rt->task[TASK_HPL_FTS].running);
   EXPECT_FALSE(t.rt->task[TASK_HPL_NAV].running);
+}
+
+
+// SET hand: the simulated surgeon as a protocol command (what a DDS host
+// sends in the demo). Checked by the CPM like any command, taken by the
+// cycle (so the plant, stepped by the same thread, sees a whole hand), and
+// refused on a HAL that drives real hardware.
+command hand_cmd(const char *text) {
+  command c;
+  char err[256] = "";
+  EXPECT_EQ(scenario_parse_command(text, &c, err, sizeof err), 0) << text << ": " << err;
+  return c;
+}
+
+TEST(ProtoCpm, SimHandIsACheckedCommandTakenByTheCycle) {
+  Target t;
+  t.to_running();
+  double w[6];
+  t.accept(hand_cmd("SET hand wrench 10 -20 30 0.5 0 -1"));
+  for (int i = 0; i < 5; i++) t.cycle();
+  ASSERT_EQ(hal_sim_true_wrench(t.rt->hal, w), HAL_OK);
+  const double want[6] = {10, -20, 30, 0.5, 0, -1};
+  for (int i = 0; i < 6; i++) EXPECT_DOUBLE_EQ(w[i], want[i]) << i;
+  // The switch reaches HPL-FTS and the telemetry.
+  EXPECT_EQ(t.rt->fts.out.switches, 1);
+
+  // Refused, and nothing changes: the plant's hand stays as it was.
+  command bad_mode = hand_cmd("SET hand off");
+  bad_mode.u.set.v[0] = 2;
+  command bad_sw = hand_cmd("SET hand switch 1");
+  bad_sw.u.set.v[7] = 4;
+  command too_hard = hand_cmd("SET hand wrench 0 0 -250 0 0 0");
+  command nan_w = hand_cmd("SET hand wrench 0 0 1 0 0 0");
+  nan_w.u.set.v[3] = NAN;
+  run_cases(t, {{"mode 2", t.pkt(bad_mode), ERR_OUT_OF_RANGE},
+                {"switches 4", t.pkt(bad_sw), ERR_OUT_OF_RANGE},
+                {"250 N", t.pkt(too_hard), ERR_BAD_ARGUMENT},
+                {"NaN", t.pkt(nan_w), ERR_NOT_FINITE}});
+  ASSERT_EQ(hal_sim_true_wrench(t.rt->hal, w), HAL_OK);
+  for (int i = 0; i < 6; i++) EXPECT_DOUBLE_EQ(w[i], want[i]) << i;
+
+  // On a HAL without a simulated plant (the caps a real arm has).
+  uint32_t caps = t.rt->hal->caps;
+  t.rt->hal->caps &= ~static_cast<uint32_t>(HAL_CAP_SIM);
+  run_cases(t, {{"real hardware", t.pkt(hand_cmd("SET hand off")), ERR_NOT_AVAILABLE}});
+  t.rt->hal->caps = caps;
+
+  // Letting go: nobody touches the handle, switches released.
+  t.accept(hand_cmd("SET hand off"));
+  for (int i = 0; i < 5; i++) t.cycle();
+  ASSERT_EQ(hal_sim_true_wrench(t.rt->hal, w), HAL_OK);
+  for (int i = 0; i < 6; i++) EXPECT_EQ(w[i], 0.0) << i;
+  EXPECT_EQ(t.rt->fts.out.switches, 0);
+}
+
+TEST(ProtoCpm, SimHandSyntaxErrorsAreClear) {
+  command c;
+  char err[256];
+  for (const char *bad : {"SET hand", "SET hand wrench 1 2 3", "SET hand switch 2", "SET hand push 1",
+                          "SET hand off now", "SET hand wrench 1 2 3 4 5 x"}) {
+    err[0] = '\0';
+    EXPECT_NE(scenario_parse_command(bad, &c, err, sizeof err), 0) << bad;
+    EXPECT_GT(std::strlen(err), 0u) << bad;
+  }
+  std::unique_ptr<scenario> sc(new scenario);
+  EXPECT_NE(scenario_parse(sc.get(), "@1 HAND switch 1 extra\n", "t.scn", err, sizeof err), 0);
+  EXPECT_NE(std::string(err).find("unexpected"), std::string::npos) << err;
 }
 
 }  // namespace

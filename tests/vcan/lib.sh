@@ -79,7 +79,7 @@ vcase() {
 
 # vcase_host NAME 'PA10-SIM ARGS' 'MODICASD ARGS' HOST_SCRIPT 'CHECK ARGS'
 # As vcase, but modicasd takes its commands over DDS (loopback, unicast
-# discovery, as tests/dds/loopback_uri.h) from `modicas run HOST_SCRIPT`.
+# discovery: config/cyclonedds-loopback.xml) from `modicas run HOST_SCRIPT`.
 vcase_host() {
   local name=$1 simargs=$2 mdargs=$3 script=$4 checkargs=$5
   vcan_wanted "$name" || return 0
@@ -88,7 +88,7 @@ vcase_host() {
   mkdir -p "$dir"
   local t0; t0=$(date +%s.%N)
   ip link set lo up
-  export CYCLONEDDS_URI='<CycloneDDS><Domain Id="any"><General><Interfaces><NetworkInterface name="lo"/></Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>40</MaxAutoParticipantIndex><Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>'
+  export CYCLONEDDS_URI="file://$(pwd)/config/cyclonedds-loopback.xml"
   candump -L -r 8388608 "vcan0,0:0,#FFFFFFFF" > "$dir/candump.log" 2>/dev/null &
   local cd=$!
   if ! vcan_start_sim "$dir" "$simargs"; then

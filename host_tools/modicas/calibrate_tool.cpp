@@ -1,0 +1,267 @@
+// calibrate_tool.cpp - `modicas calibrate-tool` (calibrate_tool.hpp).
+#include "calibrate_tool.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <deque>
+#include <mutex>
+#include <thread>
+
+extern "C" {
+#include "core/config.h"
+#include "core/runtime_params.h"
+#include "core/scenario.h"
+#include "kin/kin_math.h"
+}
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+struct Sample {
+  double t;
+  double q[6];
+  double w[6];
+};
+
+// Pairs each HPL-FTS packet with the TCL-ROB packet of the same cycle
+// (called from the DRM's receive thread).
+struct Collector {
+  std::mutex mu;
+  uint64_t rob_tick = UINT64_MAX;
+  double rob_t = 0, rob_q[6] = {0};
+  uint32_t rob_state = 0, rob_faults = 0;
+  bool have_rob = false;
+  std::deque<Sample> samples;
+  uint64_t unpaired = 0;
+};
+
+bool field(const modicas_tel *t, const char *name, int n, double *out) {
+  int got = 0;
+  const double *v = modicas_tel_get(t, name, &got);
+  if (!v || got != n) return false;
+  for (int i = 0; i < n; i++) out[i] = v[i];
+  return true;
+}
+
+void on_tel(void *user, const modicas_tel *t) {
+  auto *c = static_cast<Collector *>(user);
+  double tick = 0, time = 0;
+  if (!field(t, "tick", 1, &tick) || !field(t, "t", 1, &time)) return;
+  std::lock_guard<std::mutex> lock(c->mu);
+  if (t->loop == 0) {
+    double q[6], st = 0, faults = 0;
+    if (!field(t, "q", 6, q)) return;
+    field(t, "state", 1, &st);
+    field(t, "faults", 1, &faults);
+    c->rob_tick = static_cast<uint64_t>(tick);
+    c->rob_t = time;
+    std::memcpy(c->rob_q, q, sizeof q);
+    c->rob_state = static_cast<uint32_t>(st);
+    c->rob_faults = static_cast<uint32_t>(faults);
+    c->have_rob = true;
+    return;
+  }
+  Sample s;
+  double f[3], m[3];
+  if (!field(t, "fs", 3, f) || !field(t, "ms", 3, m)) return;
+  if (!c->have_rob || c->rob_tick != static_cast<uint64_t>(tick)) {
+    c->unpaired++;
+    return;
+  }
+  s.t = time;
+  std::memcpy(s.q, c->rob_q, sizeof s.q);
+  for (int i = 0; i < 3; i++) {
+    s.w[i] = f[i];
+    s.w[3 + i] = m[i];
+  }
+  c->samples.push_back(s);
+}
+
+int send_text(modicas_client *m, const std::string &text, bool wait, double timeout, modicas_result *res,
+              std::string *err) {
+  command c;
+  char e[512] = "";
+  if (scenario_parse_command(text.c_str(), &c, e, sizeof e) != 0) {
+    *err = text + ": " + e;
+    return MODICAS_E_USAGE;
+  }
+  modicas_result r;
+  int rc = modicas_send_command(m, &c, wait ? MODICAS_WAIT : 0, timeout, res ? res : &r, e, sizeof e);
+  if (rc != MODICAS_OK) {
+    const modicas_result &rr = res ? *res : r;
+    *err = text + ": " + (rc == MODICAS_E_REFUSED ? std::string("refused: ") + rr.done.reason : std::string(e));
+  }
+  return rc;
+}
+
+std::string pose_text(const double q[6], double vmax, double amax) {
+  char b[256];
+  std::snprintf(b, sizeof b, "PTP %.6f %.6f %.6f %.6f %.6f %.6f vmax=%g amax=%g", q[0] / kDeg, q[1] / kDeg,
+                q[2] / kDeg, q[3] / kDeg, q[4] / kDeg, q[5] / kDeg, vmax, amax);
+  return b;
+}
+
+// INIT, START, UNLOCK as the state needs.
+int bring_up(modicas_client *m, std::string *err) {
+  modicas_result res;
+  int rc = send_text(m, "GET state", false, 5.0, &res, err);
+  if (rc != MODICAS_OK) return rc;
+  int n = 0;
+  const double *st = modicas_reply_get(&res, "state", &n);
+  const double *faults = modicas_reply_get(&res, "faults", &n);
+  const double *brakes = modicas_reply_get(&res, "brakes_released", &n);
+  if (!st || !faults || !brakes) {
+    *err = "GET state: the reply lacks state / faults / brakes_released";
+    return MODICAS_E_MDL;
+  }
+  if (*faults != 0) {
+    *err = "a fault is latched on the target: RESET it first (modicas reset)";
+    return MODICAS_E_REFUSED;
+  }
+  int state = static_cast<int>(*st);
+  if (state == SYS_CONFIG && (rc = send_text(m, "INIT", false, 30.0, nullptr, err)) != MODICAS_OK) return rc;
+  if (state <= SYS_WAIT && (rc = send_text(m, "START", false, 10.0, nullptr, err)) != MODICAS_OK) return rc;
+  if (state > SYS_RUNNING) {
+    *err = "the target is exiting";
+    return MODICAS_E_REFUSED;
+  }
+  if (static_cast<int>(*brakes) != 0x3f && (rc = send_text(m, "UNLOCK", false, 10.0, nullptr, err)) != MODICAS_OK)
+    return rc;
+  return MODICAS_OK;
+}
+
+}  // namespace
+
+int calibrate_tool(modicas_client *m, const CalibrateToolOptions &o, CalibrateToolResult *out, std::string *err) {
+  modicas_config cfg;
+  config_defaults(&cfg);
+  char e[512] = "";
+  if (!o.config.empty() && config_load(&cfg, o.config.c_str(), e, sizeof e) != 0) {
+    *err = e;
+    return MODICAS_E_USAGE;
+  }
+  pa10_kin_params kin;
+  runtime_kin_from_config(&cfg, &kin);
+  // The sensor frame as HPL-FTS takes it ([fts] sensor_mm / sensor_rpy_deg).
+  kin_pose ee_T_sensor;
+  kin_pose_from_xyz_rpy(cfg.fts_sensor[0], cfg.fts_sensor[1], cfg.fts_sensor[2], cfg.fts_sensor[3],
+                        cfg.fts_sensor[4], cfg.fts_sensor[5], &ee_T_sensor);
+  if (!(o.settle_s >= 0) || !(o.collect_s > 0) || !(o.vmax_deg_s > 0) || !(o.amax_deg_s2 > 0)) {
+    *err = "settle >= 0, collect > 0, vmax > 0 and amax > 0 are required";
+    return MODICAS_E_USAGE;
+  }
+
+  int rc = bring_up(m, err);
+  if (rc != MODICAS_OK) return rc;
+
+  // Home: the given pose (moved to first) or where the arm stands.
+  double home[6];
+  modicas_result res;
+  if (!o.home_deg.empty()) {
+    for (int i = 0; i < 6; i++) home[i] = o.home_deg[static_cast<size_t>(i)] * kDeg;
+    if ((rc = send_text(m, pose_text(home, o.vmax_deg_s, o.amax_deg_s2) + " wait", true, o.timeout_s, nullptr,
+                        err)) != MODICAS_OK)
+      return rc;
+  }
+  if ((rc = send_text(m, "GET joints", false, 5.0, &res, err)) != MODICAS_OK) return rc;
+  int n = 0;
+  const double *q_now = modicas_reply_get(&res, "q", &n);
+  if (!q_now || n != 6) {
+    *err = "GET joints: no joint vector in the reply";
+    return MODICAS_E_MDL;
+  }
+  if (o.home_deg.empty()) std::memcpy(home, q_now, sizeof home);
+
+  tool_calib_plan plan;
+  int st = tool_calib_plan_default(&plan, &kin, &ee_T_sensor, home, cfg.q_min, cfg.q_max, cfg.joint_margin);
+  if (st != TOOL_CALIB_OK) {
+    *err = std::string("calibration poses around this home: ") + tool_calib_strerror(st) +
+           " (move the arm so that the wrist can turn, or give --home)";
+    return MODICAS_E_USAGE;
+  }
+  plan.settle_s = o.settle_s;
+  plan.collect_s = o.collect_s;
+  tool_calib_run run;
+  tool_calib_run_begin(&run, &plan);
+
+  Collector col;
+  if ((rc = modicas_drm_start(m, 1, 1000, on_tel, &col, e, sizeof e)) != MODICAS_OK) {
+    *err = e;
+    return rc;
+  }
+  const double wall0 = modicas_now();
+  double t_begin = NAN;
+  int last_pose = -1;
+  while (run.phase != TOOL_CALIB_DONE && run.phase != TOOL_CALIB_FAILED) {
+    if (modicas_now() - wall0 > o.timeout_s) {
+      *err = "calibration did not finish within the timeout";
+      modicas_drm_stop(m);
+      return MODICAS_E_TIMEOUT;
+    }
+    if (run.phase == TOOL_CALIB_MOVE) {
+      const double *target = tool_calib_run_target(&run);
+      if (o.verbose) std::fprintf(stderr, "modicas calibrate-tool: pose %d/%d\n", run.pose + 1, plan.n_poses);
+      rc = send_text(m, pose_text(target, o.vmax_deg_s, o.amax_deg_s2) + " wait", true, o.timeout_s, nullptr, err);
+      if (rc != MODICAS_OK) {
+        modicas_drm_stop(m);
+        return rc;
+      }
+      // The TCL-ROB packet of a cycle after TSK-DONE: its time is "arrived".
+      double t_arrived = NAN;
+      for (int k = 0; k < 2000 && std::isnan(t_arrived); k++) {
+        {
+          std::lock_guard<std::mutex> lock(col.mu);
+          col.samples.clear();  // taken while moving
+          if (col.have_rob) t_arrived = col.rob_t;
+        }
+        if (std::isnan(t_arrived)) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
+      if (std::isnan(t_arrived)) {
+        *err = "no telemetry from the target (is it publishing TEL_ROB?)";
+        modicas_drm_stop(m);
+        return MODICAS_E_TIMEOUT;
+      }
+      if (std::isnan(t_begin)) t_begin = t_arrived;
+      tool_calib_run_arrived(&run, t_arrived);
+      last_pose = run.pose;
+      continue;
+    }
+    std::deque<Sample> batch;
+    uint32_t faults = 0;
+    {
+      std::lock_guard<std::mutex> lock(col.mu);
+      batch.swap(col.samples);
+      faults = col.rob_faults;
+    }
+    if (faults != 0) {
+      *err = "a fault was latched on the target during the calibration";
+      modicas_drm_stop(m);
+      return MODICAS_E_TASK;
+    }
+    for (const Sample &s : batch) {
+      if (run.phase != TOOL_CALIB_SETTLE && run.phase != TOOL_CALIB_COLLECT) break;
+      if (tool_calib_run_sample(&run, s.t, s.q, s.w) != TOOL_CALIB_OK) break;
+      out->target_time_s = s.t - t_begin;
+    }
+    if (batch.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  (void)last_pose;
+  modicas_drm_stop(m);
+  if (run.phase == TOOL_CALIB_FAILED) {
+    *err = std::string("calibration failed: ") + tool_calib_strerror(run.status);
+    return MODICAS_E_TASK;
+  }
+  st = tool_calib_run_finish(&run, &out->res);
+  if (st != TOOL_CALIB_OK) {
+    *err = std::string("calibration failed: ") + tool_calib_strerror(st);
+    return MODICAS_E_TASK;
+  }
+  out->poses = plan.n_poses;
+  tool_calib_to_tool(&out->res, &plan.ee_T_sensor, "calibrated", &out->tool);
+  // Back home, so that the arm ends where it started.
+  rc = send_text(m, pose_text(home, o.vmax_deg_s, o.amax_deg_s2) + " wait", true, o.timeout_s, nullptr, err);
+  return rc;
+}

@@ -1,0 +1,52 @@
+// calibrate_tool.hpp - `modicas calibrate-tool`: the off-line tool
+// calibration of thesis 5.1 (Heindl's method; firmware/fts/tool_calib.h,
+// docs/fts.md) driven by a host over DDS.
+//
+// Contract:
+//   - The client must be open with commands enabled; the target is brought
+//     to RUNNING with every brake released (INIT, START, UNLOCK as needed:
+//     from CONFIGURATION, WAIT or RUNNING; a latched fault is refused).
+//   - Nobody touches the handle during the run: the estimate assumes that
+//     the sensor sees only the tool's weight and its bias.
+//   - The poses are tool_calib_plan_default() around `home` (the current
+//     pose unless --home is given): only the wrist turns, by slow PTPs
+//     (vmax, amax below). Each pose is checked against the configured joint
+//     limits before anything moves.
+//   - Samples: every HPL-FTS telemetry packet (fs, ms: the calibrated
+//     sensor reading before bias and dead load) paired with the TCL-ROB
+//     packet of the same control cycle (q); times are the target's executive
+//     time, so --clock sim at any pace gives the same settle/collect windows.
+//   - The kinematics and the sensor frame come from the configuration file
+//     the target runs with (--config; the defaults otherwise).
+// Returns 0 with the result filled, or a libmodicas error code (MODICAS_E_*)
+// with `err`; a calibration that cannot be solved is MODICAS_E_TASK.
+#pragma once
+
+#include <string>
+#include <vector>
+
+extern "C" {
+#include "fts/tool_calib.h"
+#include "libmodicas.h"
+}
+
+struct CalibrateToolOptions {
+  std::string config;            // modicasd's configuration file ("" = defaults)
+  std::vector<double> home_deg;  // empty: the current pose
+  double settle_s = 0.5;         // wait after each move [s]
+  double collect_s = 1.0;        // averaging per pose [s]
+  double vmax_deg_s = 20.0;      // PTP profile [deg/s]
+  double amax_deg_s2 = 40.0;     // [deg/s^2]
+  double timeout_s = 600.0;      // the whole procedure, target time not counted
+  bool verbose = false;          // progress on stderr
+};
+
+struct CalibrateToolResult {
+  tool_calib_result res{};
+  fts_tool tool{};               // the per-tool record (com in the flange frame)
+  int poses = 0;
+  double target_time_s = 0;      // executive time the procedure took
+};
+
+int calibrate_tool(modicas_client *m, const CalibrateToolOptions &o, CalibrateToolResult *out,
+                   std::string *err);
