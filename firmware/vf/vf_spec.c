@@ -49,8 +49,13 @@ void vf_spec_default(vf_spec *s)
     s->mu_e[0] = 1e-3;
     s->mu_e[1] = 1.0 * CTL_DEG;
     s->k_d = 0.9;          /* 5.9.2.1 */
-    s->k_v[0] = 5.0;       /* 5.9.2.1 */
-    s->k_v[1] = 5.0;
+    /* (5.22) gain: 10 1/s, twice the thesis's 5.9.2 value (the experiments
+     * pass kv=5,5 to reproduce it). At 5 1/s the onset of a 50 N push
+     * straight against a wall deflects the servo-held arm by 0.52 mm before
+     * the compensation catches up; at 10 1/s it stays below 0.5 mm
+     * (RuntimeGvf.PushingStraightAgainstTheWalls...). */
+    s->k_v[0] = 10.0;
+    s->k_v[1] = 10.0;
     s->e_thr[0] = 2e-3;
     s->e_thr[1] = 2.0 * CTL_DEG;
 }

@@ -701,7 +701,7 @@ std::vector<Experiment> build_experiments(std::string *err, json *setup) {
       e.variant = ik;
       std::memcpy(e.q0, q0, sizeof e.q0);
       std::memcpy(e.tcp, tcp0, sizeof e.tcp);
-      e.gvf = fmt("GVF axis at=tcp l=%s ik=%s", s.l, ik);
+      e.gvf = fmt("GVF axis at=tcp l=%s ik=%s kd=0.9 kv=5,5", s.l, ik);  // the thesis's gains
       e.hand = h;
       e.fixture = {{"kind", "line"}, {"T_TAR", pose_json(T0)}, {"l", {s.dir.x(), s.dir.y(), s.dir.z()}}};
       xs.push_back(e);

@@ -116,7 +116,7 @@ EscapeRun runEscape(const char *ik, double rate, double force_scale, int legs = 
     out.error = std::string("config: ") + err;
     return out;
   }
-  std::string text = std::string("@0 INIT\n@1 START\n@2 UNLOCK\nt=1.000 GVF axis at=tcp l=-1,0,0 ik=") + ik + "\n";
+  std::string text = std::string("@0 INIT\n@1 START\n@2 UNLOCK\nt=1.000 GVF axis at=tcp l=-1,0,0 kd=0.9 kv=5,5 ik=") + ik + "\n";  // the thesis's gains, as make experiments
   if (scenario_parse(sc.get(), text.c_str(), "escape", err, sizeof err) != 0) {
     out.error = std::string("scenario: ") + err;
     return out;

@@ -65,12 +65,12 @@ TEST(RuntimeGvf, GuidanceAlongALineMovesAlongItAndNotAcross) {
 
 TEST(RuntimeGvf, PushingStraightAgainstTheWallsAt50NKeepsTheTcpWithinHalfAMillimetre) {
   // A line with a boundary 15 mm along +-Y: push across it (x) at 50 N, then
-  // along it into the end stop at 50 N. The autonomous gain is 10 1/s here:
-  // at the thesis's 5 1/s the onset of a 50 N push deflects the servo-held
-  // arm by 0.52 mm before the compensation has caught up (docs/fixtures.md).
+  // along it into the end stop at 50 N, with the default gains (k_v = 10
+  // 1/s: at the thesis's 5 1/s the onset of a 50 N push deflects the
+  // servo-held arm by 0.52 mm before the compensation has caught up).
   const std::array<double, 6> z{}, X{50, 0, 0, 0, 0, 0}, Y{0, 50, 0, 0, 0, 0};
   RunResult r = runScenario("mujoco", std::string(kStart) +
-                                          "t=1.0 GVF axis l=0,1,0 r=15 mu=3 kv=10,10\n" +
+                                          "t=1.0 GVF axis l=0,1,0 r=15 mu=3\n" +
                                           ramp(1.2, 1.5, z, X) + ramp(2.0, 2.3, X, z) +
                                           ramp(2.5, 2.8, z, Y) + ramp(3.5, 3.8, Y, z) +
                                           "t=3.9 HAND switch 0\n"
