@@ -23,27 +23,16 @@
 #include "hal_registry.h"
 #include "vf/gvf.h"
 
+#include "bench_util.h"
+
 #define CALLS 100000
 
 static double samples[CALLS];
 static gvf_state gstate;
 
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
 static void stats(double *v, int n, double *p50, double *p99)
 {
-    qsort(v, (size_t)n, sizeof(double), cmp_double);
+    qsort(v, (size_t)n, sizeof(double), bench_cmp_double);
     *p50 = v[n / 2];
     *p99 = v[(int)(0.99 * n)];
 }
@@ -74,9 +63,9 @@ static int bench_fts(FILE *out)
     hpl_fts_init(&f, &p);
     for (int k = 0; k < CALLS; k++) {
         hal_sim_step(hal, 0.001);
-        double t0 = now_s();
+        double t0 = bench_now_s();
         hpl_fts_exec(&f, hal, &kp, &fk);
-        samples[k] = now_s() - t0;
+        samples[k] = bench_now_s() - t0;
     }
     hal_close(hal);
     double p50, p99;
@@ -167,10 +156,10 @@ static int bench_gvf_cases(FILE *out)
             gvf_info info;
             for (int k = 0; k < CALLS; k++) {
                 double t = k * p.dt;
-                double t0 = now_s();
+                double t0 = bench_now_s();
                 pa10_fk_compute(&p.kin, js.q, &fk);
                 gvf_step(&gstate, &p, &gp, &js, &fk, wrench, 1u, t, qd, &info);
-                samples[k] = now_s() - t0;
+                samples[k] = bench_now_s() - t0;
                 for (int i = 0; i < 6; i++) {
                     js.q[i] += qd[i] * p.dt;
                     js.qd[i] = qd[i];

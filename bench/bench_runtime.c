@@ -30,33 +30,15 @@
 #include "core/runtime.h"
 #include "core/scenario.h"
 
+#include "bench_util.h"
+
 static modicas_runtime rt;
 static scenario scen;
 
-static double now_s(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
 static double pct(double *v, size_t n, double p)
 {
-    if (n == 0)
-        return 0.0;
-    qsort(v, n, sizeof(double), cmp_double);
-    size_t k = (size_t)ceil(p * (double)n);
-    if (k == 0)
-        k = 1;
-    if (k > n)
-        k = n;
-    return v[k - 1];
+    qsort(v, n, sizeof(double), bench_cmp_double);
+    return bench_pct_sorted(v, n, p);
 }
 
 /* ---- 1. compute time per sub-state -------------------------------------------- */
@@ -87,9 +69,9 @@ static void run_cycles(int n, int measure)
 {
     for (int k = 0; k < n; k++) {
         rob_substate before = rt.rob.sub;
-        double t0 = now_s();
+        double t0 = bench_now_s();
         runtime_cycle(&rt);
-        double dt = now_s() - t0;
+        double dt = bench_now_s() - t0;
         hal_sim_step(rt.hal, rt.dt);
         ack a;
         while (runtime_pop_ack(&rt, &a)) {
@@ -168,13 +150,13 @@ static const char *speed_scenario =
     "done PTP 0 30 90 0 60 0 wait\ndone PTP 10 40 80 10 50 -10 wait\n"
     "done PTP 0 30 90 0 60 0 wait\nt=20 EXIT\n";
 
-static int bench_sim_speed(FILE *out)
+/* Opens the runtime with cfg and runs the scenario scen to its end (the
+ * executive; max_time [s], 0: none): 0, or -1 if the runtime does not open.
+ * *wall: the run's wall-clock time [s]. */
+static int run_scen(const modicas_config *cfg, double max_time, exec_stats *st, double *wall)
 {
-    modicas_config cfg;
-    config_defaults(&cfg);
     char err[256];
-    if (scenario_parse(&scen, speed_scenario, "speed", err, sizeof(err)) != 0 ||
-        runtime_open(&rt, &cfg, err, sizeof(err)) != 0) {
+    if (runtime_open(&rt, cfg, err, sizeof(err)) != 0) {
         fprintf(stderr, "bench: %s\n", err);
         return -1;
     }
@@ -182,10 +164,26 @@ static int bench_sim_speed(FILE *out)
     cpm_init(&p, &rt);
     exec_options eo;
     memset(&eo, 0, sizeof(eo));
+    eo.max_time = max_time;
+    double w0 = bench_now_s();
+    executive_run(&rt, &p, &scen, &eo, st);
+    *wall = bench_now_s() - w0;
+    return 0;
+}
+
+static int bench_sim_speed(FILE *out)
+{
+    modicas_config cfg;
+    config_defaults(&cfg);
+    char err[256];
+    if (scenario_parse(&scen, speed_scenario, "speed", err, sizeof(err)) != 0) {
+        fprintf(stderr, "bench: %s\n", err);
+        return -1;
+    }
     static exec_stats st;
-    double w0 = now_s();
-    executive_run(&rt, &p, &scen, &eo, &st);
-    double wall = now_s() - w0;
+    double wall;
+    if (run_scen(&cfg, 0.0, &st, &wall) != 0)
+        return -1;
     double x = st.sim_time / wall;
     fprintf(out, "  \"sim_clock_mujoco_1khz\": {\"sim_time_s\": %.3f, \"wall_time_s\": %.3f, "
                  "\"speed_x_realtime\": %.1f, \"target_x\": 20, \"meets_target\": %s},\n",
@@ -274,17 +272,10 @@ static int bench_realtime(FILE *out, double seconds)
         return -1;
     printf("realtime: modicasd cycle on the MuJoCo plant, %.0f s at 1 kHz ...\n", seconds);
     fflush(stdout);
-    if (runtime_open(&rt, &cfg, err, sizeof(err)) != 0) {
-        fprintf(stderr, "bench: %s\n", err);
-        return -1;
-    }
-    cpm p;
-    cpm_init(&p, &rt);
-    exec_options eo;
-    memset(&eo, 0, sizeof(eo));
-    eo.max_time = seconds;
     static exec_stats st;
-    executive_run(&rt, &p, &scen, &eo, &st);
+    double wall;
+    if (run_scen(&cfg, seconds, &st, &wall) != 0)
+        return -1;
 
     double b50 = exec_hist_percentile(bare_hist, 0.5), b99 = exec_hist_percentile(bare_hist, 0.99);
     double b999 = exec_hist_percentile(bare_hist, 0.999);

@@ -29,6 +29,8 @@
 #include "can_budget.h"
 #include "can_msg.h"
 
+#include "bench_util.h"
+
 #define MAX_FRAMES 2000000
 #define MAX_RATES 4
 
@@ -98,22 +100,6 @@ static int classify(uint32_t id, uint32_t sync_id)
     if (fn == 0x580 || fn == 0x600) return K_SDO;
     if (fn == 0x700) return K_HB;
     return K_OTHER;
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return (x > y) - (x < y);
-}
-
-static double pct(const double *v, size_t n, double p)
-{
-    if (n == 0)
-        return 0.0;
-    size_t k = (size_t)ceil(p * (double)n);
-    if (k == 0) k = 1;
-    if (k > n) k = n;
-    return v[k - 1];
 }
 
 int main(int argc, char **argv)
@@ -250,12 +236,12 @@ int main(int argc, char **argv)
     double cycles = (double)(nsync - 1);
     double *sorted = malloc(sizeof(double) * np);
     memcpy(sorted, periods, sizeof(double) * np);
-    qsort(sorted, np, sizeof(double), cmp_double);
-    double median = pct(sorted, np, 0.5);
+    qsort(sorted, np, sizeof(double), bench_cmp_double);
+    double median = bench_pct_sorted(sorted, np, 0.5);
     double ref = nominal > 0 ? nominal : median;
     for (size_t i = 0; i < np; i++)
         sorted[i] = fabs(periods[i] - ref);
-    qsort(sorted, np, sizeof(double), cmp_double);
+    qsort(sorted, np, sizeof(double), bench_cmp_double);
 
     printf("{\"sync_id\": %u, \"cycles\": %.0f, \"frames_total\": %zu, ", sync_id, cycles, n);
     printf("\"frames_per_cycle\": {");
@@ -291,8 +277,9 @@ int main(int argc, char **argv)
     printf("], ");
     printf("\"period_s\": {\"nominal\": %.9f, \"median\": %.9f, \"mean\": %.9f}, ", nominal,
            median, span / cycles);
-    printf("\"jitter_s\": {\"p50\": %.9f, \"p99\": %.9f, \"max\": %.9f}}\n", pct(sorted, np, 0.5),
-           pct(sorted, np, 0.99), np ? sorted[np - 1] : 0.0);
+    printf("\"jitter_s\": {\"p50\": %.9f, \"p99\": %.9f, \"max\": %.9f}}\n",
+           bench_pct_sorted(sorted, np, 0.5), bench_pct_sorted(sorted, np, 0.99),
+           np ? sorted[np - 1] : 0.0);
     free(sorted);
     free(periods);
     free(frames);

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "can_profile.h"
+#include "core/flagnames.h"
 
 uint32_t can_fault_classify(const can_msg *m)
 {
@@ -38,27 +39,13 @@ uint32_t can_fault_classify(const can_msg *m)
 
 const char *can_bus_events_str(uint32_t ev, char *buf, size_t len)
 {
-    static const struct { uint32_t bit; const char *name; } n[] = {
+    static const flag_name n[] = {
         { CAN_BUS_BUS_OFF, "bus-off" }, { CAN_BUS_PASSIVE, "error-passive" },
         { CAN_BUS_WARNING, "error-warning" }, { CAN_BUS_ACTIVE, "error-active" },
         { CAN_BUS_RESTARTED, "restarted" }, { CAN_BUS_OVERFLOW, "overflow" },
         { CAN_BUS_NO_ACK, "no-ack" }, { CAN_BUS_ERROR, "bus-error" },
     };
-    size_t used = 0;
-    if (len == 0)
-        return buf;
-    buf[0] = '\0';
-    for (size_t i = 0; i < sizeof(n) / sizeof(n[0]); i++) {
-        if (!(ev & n[i].bit))
-            continue;
-        int w = snprintf(buf + used, len - used, "%s%s", used ? "|" : "", n[i].name);
-        if (w < 0 || (size_t)w >= len - used)
-            break;
-        used += (size_t)w;
-    }
-    if (used == 0)
-        snprintf(buf, len, "none");
-    return buf;
+    return flag_names_str(ev, n, sizeof(n) / sizeof(n[0]), buf, len);
 }
 
 const char *can_emcy_text(uint16_t code)

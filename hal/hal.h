@@ -38,6 +38,10 @@ extern "C" {
 #endif
 
 #define HAL_NJ 6
+/* The PA10-6C's joint ranges, +-[deg] per joint (data sheet, pa10-6c.md,
+ * medium confidence), as an initializer: the ideal plant's stops and the
+ * default soft limits ([safety] q_min/q_max, docs/safety.md). */
+#define HAL_PA10_RANGE_DEG { 177.0, 91.0, 137.0, 255.0, 165.0, 255.0 }
 #define HAL_WATCHDOG_CYCLES 3
 #define HAL_NAV_MAX_BODIES 4
 

@@ -29,7 +29,7 @@
 #include "hal_registry.h"
 #include "kin/pa10_kin.h"
 
-static const double ideal_limit_deg[HAL_NJ] = { 177, 91, 137, 255, 165, 255 };
+static const double ideal_limit_deg[HAL_NJ] = HAL_PA10_RANGE_DEG;
 /* the model's default tool (sim_hal/models/pa10_6c.xml), along the flange z [m] */
 static const double ideal_sensor_z = 0.03, ideal_tcp_z = 0.10;
 

@@ -24,17 +24,13 @@ static void hex(FILE *out, const uint8_t *b, int n)
         fprintf(out, "%02x", b[i]);
 }
 
-static const char *wire_doc(int w)
+/* The packet of an entry's example values (proto_example) into buf: its
+ * length, or -1. */
+static int example_packet(const proto_entry *e, uint8_t buf[PROTO_PACKET_MAX])
 {
-    switch (w) {
-    case PW_U8: return "u8";
-    case PW_U16: return "u16";
-    case PW_U32: return "u32";
-    case PW_U64: return "u64";
-    case PW_F64: return "f64";
-    case PW_STR: return "str";
-    default: return "?";
-    }
+    proto_record r;
+    proto_example(e, &r);
+    return proto_encode_record(e, &r, buf, PROTO_PACKET_MAX);
 }
 
 static void field_rows(FILE *out, const proto_entry *e)
@@ -47,11 +43,11 @@ static void field_rows(FILE *out, const proto_entry *e)
         if (f->wire == PW_STR)
             snprintf(dim, sizeof dim, "u8 len + <= %u bytes", (unsigned)f->n);
         else if (f->var)
-            snprintf(dim, sizeof dim, "u8 n + n x %s (n <= %u)", wire_doc(f->wire), (unsigned)f->n);
+            snprintf(dim, sizeof dim, "u8 n + n x %s (n <= %u)", proto_wire_name(f->wire), (unsigned)f->n);
         else if (f->n > 1)
-            snprintf(dim, sizeof dim, "%s[%u]", wire_doc(f->wire), (unsigned)f->n);
+            snprintf(dim, sizeof dim, "%s[%u]", proto_wire_name(f->wire), (unsigned)f->n);
         else
-            snprintf(dim, sizeof dim, "%s", wire_doc(f->wire));
+            snprintf(dim, sizeof dim, "%s", proto_wire_name(f->wire));
         char range[48] = "";
         if (e->cls == PC_COMMAND && f->wire != PW_F64 && f->wire != PW_STR)
             snprintf(range, sizeof range, "%.0f..%.0f", f->lo, f->hi);
@@ -115,10 +111,8 @@ static int doc(FILE *out)
                  "in-range integer otherwise, \"example\" for strings. Bytes in hex, in wire order.\n\n```\n");
     for (int i = 0; i < proto_entry_count(); i++) {
         const proto_entry *e = proto_entry_at(i);
-        proto_record r;
-        proto_example(e, &r);
         uint8_t buf[PROTO_PACKET_MAX];
-        int n = proto_encode_record(e, &r, buf, sizeof buf);
+        int n = example_packet(e, buf);
         if (n < 0)
             return 1;
         fprintf(out, "%-10s ", e->tag);
@@ -141,10 +135,8 @@ static int golden(FILE *out)
                  "# `make test` fails if the encoder's bytes differ. Format: TAG ID HEX\n");
     for (int i = 0; i < proto_entry_count(); i++) {
         const proto_entry *e = proto_entry_at(i);
-        proto_record r;
-        proto_example(e, &r);
         uint8_t buf[PROTO_PACKET_MAX];
-        int n = proto_encode_record(e, &r, buf, sizeof buf);
+        int n = example_packet(e, buf);
         if (n < 0)
             return 1;
         fprintf(out, "%s 0x%04x ", e->tag, e->id);
@@ -176,10 +168,8 @@ static int corpus(const char *dir)
     int rc = 0;
     for (int i = 0; i < proto_entry_count(); i++) {
         const proto_entry *e = proto_entry_at(i);
-        proto_record r;
-        proto_example(e, &r);
         uint8_t buf[PROTO_PACKET_MAX];
-        int n = proto_encode_record(e, &r, buf, sizeof buf);
+        int n = example_packet(e, buf);
         char name[64];
         uint8_t sel = e->cls == PC_COMMAND ? 0 : e->cls == PC_ACK ? 1 : 2;
         snprintf(name, sizeof name, "%s", e->tag);

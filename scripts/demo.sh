@@ -17,13 +17,16 @@ OUT="$BUILD/demo"
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 BIN="$BUILD/bin"
 DOMAIN=${MODICAS_DEMO_DOMAIN:-42}
+# a partition of this run's own: another demo or test run on the machine
+# (same domain) never sees this one's target
+PART=modicas-demo-$$
 export EGL_PLATFORM=${EGL_PLATFORM:-surfaceless}
 export CYCLONEDDS_URI=${CYCLONEDDS_URI:-file://$ROOT/config/cyclonedds-loopback.xml}
 mkdir -p "$OUT"
 rm -f "$OUT"/telemetry.csv "$OUT"/host_telemetry.csv "$OUT"/acks.log "$OUT"/arm.png "$OUT"/run.jsonl
 
 echo "modicas demo: modicasd on the MuJoCo plant (simulated clock at real-time pace, 1 kHz),"
-echo "the host (modicas run scenarios/demo.run) over DDS domain $DOMAIN"
+echo "the host (modicas run scenarios/demo.run) over DDS domain $DOMAIN, partition $PART"
 echo
 
 pids=()
@@ -32,7 +35,7 @@ cleanup() {
 }
 trap cleanup EXIT
 
-"$BIN/modicasd" --hal mujoco --clock sim --pace 1 --domain "$DOMAIN" \
+"$BIN/modicasd" --hal mujoco --clock sim --pace 1 --domain "$DOMAIN" --partition "$PART" \
     --telemetry-out "$OUT/telemetry.csv" \
     --ack-log "$OUT/acks.log" \
     --snapshot "$OUT/arm.png" \
@@ -41,14 +44,14 @@ target=$!
 pids+=("$target")
 
 # the host's telemetry recorder (reliable), until the target is gone
-"$BIN/modicas" --domain "$DOMAIN" --connect-timeout 30 record --out "$OUT/host_telemetry.csv" \
+"$BIN/modicas" --domain "$DOMAIN" --partition "$PART" --connect-timeout 30 record --out "$OUT/host_telemetry.csv" \
     > "$OUT/record.log" 2>&1 &
 recorder=$!
 pids+=("$recorder")
 
 # the procedure: one line per step as it completes
 set +e
-"$BIN/modicas" --domain "$DOMAIN" --connect-timeout 30 run "$ROOT/scenarios/demo.run"
+"$BIN/modicas" --domain "$DOMAIN" --partition "$PART" --connect-timeout 30 run "$ROOT/scenarios/demo.run"
 run_rc=$?
 wait "$target"
 target_rc=$?

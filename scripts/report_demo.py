@@ -136,6 +136,8 @@ def main():
             "max_deviation_mm": round(max(float(r["vf_e_pos_m"]) for r in seg) * 1e3, 4),
             "max_deviation_deg": round(math.degrees(max(float(r["vf_e_ori_rad"]) for r in seg)), 4),
             "net_move_mm": round(math.dist(p0, p1) * 1e3, 1),
+            "reach_mm": round(max(math.dist(p0, [float(r[k]) for k in ("tcp_x_m", "tcp_y_m", "tcp_z_m")])
+                                  for r in seg) * 1e3, 1),
         })
 
     # moves: from CMD-DONE to TSK-DONE of each waited command
@@ -244,11 +246,11 @@ def main():
                      f"{m.get('max_line_deviation_mm', '-')} |")
     if fixtures:
         lines += ["", "Guidance (the simulated surgeon's hand on the handle):", "",
-                  "| step | fixture | start [s] | duration [s] | net TCP move [mm] | "
-                  "largest deviation from the fixture [mm] / [deg] |", "|---|---|---|---|---|---|"]
+                  "| step | fixture | start [s] | duration [s] | farthest from the start [mm] | net TCP move [mm] | "
+                  "largest deviation from the fixture [mm] / [deg] |", "|---|---|---|---|---|---|---|"]
         for f in fixtures:
             lines.append(f"| {f['step']} | {f['fixture']} | {f['start_s']:.3f} | {f['duration_s']:.3f} | "
-                         f"{f['net_move_mm']} | {f['max_deviation_mm']} / {f['max_deviation_deg']} |")
+                         f"{f['reach_mm']} | {f['net_move_mm']} | {f['max_deviation_mm']} / {f['max_deviation_deg']} |")
     lines += ["", "![arm](arm.png)", "", "![joints](joints.png)", "", "![tcp](tcp.png)", "",
               "![tcp_xy](tcp_xy.png)", ""] + (["![fixtures](fixtures.png)", ""] if fixtures else [])
     if host:
@@ -266,10 +268,10 @@ def main():
         print(f"{m['step']:>4} {m['cmd']:<8} {m['start_s']:>10.3f} {m['duration_s']:>13.3f} {dev!s:>15}")
     if fixtures:
         print()
-        print(f"{'step':>4} {'fixture':<12} {'start [s]':>10} {'duration [s]':>13} {'net move [mm]':>13} {'max dev. [mm]':>14} {'[deg]':>8}")
+        print(f"{'step':>4} {'fixture':<12} {'start [s]':>10} {'duration [s]':>13} {'reach [mm]':>11} {'net move [mm]':>13} {'max dev. [mm]':>14} {'[deg]':>8}")
         for f in fixtures:
             print(f"{f['step']:>4} {f['fixture']:<12} {f['start_s']:>10.3f} {f['duration_s']:>13.3f} "
-                  f"{f['net_move_mm']:>13} {f['max_deviation_mm']:>14} {f['max_deviation_deg']:>8}")
+                  f"{f['reach_mm']:>11} {f['net_move_mm']:>13} {f['max_deviation_mm']:>14} {f['max_deviation_deg']:>8}")
     if host:
         print()
         print(f"host telemetry over DDS: {host['rows']} rows of the target's {host['target_rows']}, "

@@ -162,7 +162,7 @@ static size_t store_size(int s)
     }
 }
 
-static const char *wire_name(int w)
+const char *proto_wire_name(int w)
 {
     switch (w) {
     case PW_U8: return "u8";
@@ -216,7 +216,7 @@ int proto_typedef_string(const proto_entry *e, char *buf, size_t cap)
         else if (f->n != 1)
             snprintf(dim, sizeof dim, "[%u]", (unsigned)f->n);
         int w = snprintf(buf + used, cap - used, "%s%s:%s%s%s%s", i ? "," : "", f->name,
-                         wire_name(f->wire), dim, f->unit[0] ? "@" : "", f->unit);
+                         proto_wire_name(f->wire), dim, f->unit[0] ? "@" : "", f->unit);
         if (w < 0 || (size_t)w >= cap - used)
             return -1;
         used += (size_t)w;
@@ -623,19 +623,27 @@ void proto_example(const proto_entry *e, proto_record *r)
     }
 }
 
+/* The record of a command for its entry e: the command, and for LIN's
+ * roll-pitch-yaw instance the angles of its rotation matrix. */
+static void command_record(const proto_entry *e, const command *c, proto_record *r)
+{
+    static const proto_record zero;
+    *r = zero;
+    r->cmd = *c;
+    if (e->kind == CMD_LIN && e->instance == 1) {
+        kin_mat3 R;
+        memcpy(R.m, c->u.lin.R, sizeof(R.m));
+        kin_rot_to_rpy(&R, &r->rpy[0], &r->rpy[1], &r->rpy[2]);
+    }
+}
+
 int proto_encode_command(const command *c, uint8_t *buf, size_t cap)
 {
     const proto_entry *e = proto_entry_of_command(c);
     if (!e)
         return -1;
-    static const proto_record zero;
-    proto_record r = zero;
-    r.cmd = *c;
-    if (e->kind == CMD_LIN && e->instance == 1) {
-        kin_mat3 R;
-        memcpy(R.m, c->u.lin.R, sizeof(R.m));
-        kin_rot_to_rpy(&R, &r.rpy[0], &r.rpy[1], &r.rpy[2]);
-    }
+    proto_record r;
+    command_record(e, c, &r);
     return rec_encode(e, &r, buf, cap);
 }
 
@@ -671,18 +679,29 @@ int proto_encode_telemetry(int loop, const telemetry_sample *s, uint8_t *buf, si
     return rec_encode(e, &r, buf, cap);
 }
 
+/* An acknowledgement or telemetry packet (class cls, not a command: no
+ * strict checks) into *r, its entry in *e: 0, or -1. */
+static int decode_reply(const uint8_t *buf, size_t len, int cls, const proto_entry **e,
+                        proto_record *r)
+{
+    if (frame(buf, len, e, NULL, 0) != ERR_NONE || (*e)->cls != cls)
+        return -1;
+    static const proto_record zero;
+    *r = zero;
+    if (rec_decode(*e, buf + PROTO_HEADER_SIZE, len - PROTO_HEADER_SIZE, r, 0, NULL, 0) !=
+        ERR_NONE)
+        return -1;
+    return 0;
+}
+
 int proto_decode_ack(const uint8_t *buf, size_t len, ack *a)
 {
     if (!a)
         return -1;
     memset(a, 0, sizeof(*a));
     const proto_entry *e = NULL;
-    if (frame(buf, len, &e, NULL, 0) != ERR_NONE || e->cls != PC_ACK)
-        return -1;
-    static const proto_record zero;
-    proto_record r = zero;
-    if (rec_decode(e, buf + PROTO_HEADER_SIZE, len - PROTO_HEADER_SIZE, &r, 0, NULL, 0) !=
-        ERR_NONE)
+    proto_record r;
+    if (decode_reply(buf, len, PC_ACK, &e, &r) != 0)
         return -1;
     r.ack.kind = (ack_kind)e->kind;
     *a = r.ack;
@@ -695,12 +714,8 @@ int proto_decode_telemetry(const uint8_t *buf, size_t len, int *loop, telemetry_
         return -1;
     memset(s, 0, sizeof(*s));
     const proto_entry *e = NULL;
-    if (frame(buf, len, &e, NULL, 0) != ERR_NONE || e->cls != PC_TELEMETRY)
-        return -1;
-    static const proto_record zero;
-    proto_record r = zero;
-    if (rec_decode(e, buf + PROTO_HEADER_SIZE, len - PROTO_HEADER_SIZE, &r, 0, NULL, 0) !=
-        ERR_NONE)
+    proto_record r;
+    if (decode_reply(buf, len, PC_TELEMETRY, &e, &r) != 0)
         return -1;
     *loop = e->kind;
     *s = r.tel;
@@ -715,14 +730,8 @@ int proto_command_named(const command *c, const proto_entry **entry, proto_named
         *entry = e;
     if (!e || !out || !storage)
         return -1;
-    static const proto_record zero;
-    proto_record r = zero;
-    r.cmd = *c;
-    if (e->kind == CMD_LIN && e->instance == 1) {
-        kin_mat3 R;
-        memcpy(R.m, c->u.lin.R, sizeof(R.m));
-        kin_rot_to_rpy(&R, &r.rpy[0], &r.rpy[1], &r.rpy[2]);
-    }
+    proto_record r;
+    command_record(e, c, &r);
     int used = 0;
     const unsigned char *rb = (const unsigned char *)&r;
     for (int k = 0; k < e->nfields && k < PROTO_MAX_FIELDS; k++) {
@@ -922,7 +931,7 @@ int proto_layout_encode(const proto_layout *L, uint16_t id, const proto_named *v
             } else {
                 if (!(d >= 0.0) || d != floor(d) || d >= wire_end(f->wire)) {
                     set_why(why, whylen, "field '%s': %g is not a %s", f->name, d,
-                            wire_name(f->wire));
+                            proto_wire_name(f->wire));
                     return -1;
                 }
                 put_le(buf + pos, (uint64_t)d, ws);

@@ -123,6 +123,7 @@ int proto_typedef_string(const proto_entry *e, char *buf, size_t cap);
 
 const char *proto_class_name(int cls);
 const char *proto_ack_name(int kind);        /* "CMD-DONE", ... */
+const char *proto_wire_name(int wire);       /* "u8", ..., "str" (proto_wire); "?" */
 
 /* ---- packets ---------------------------------------------------------------- */
 

@@ -9,6 +9,8 @@
 #include <stdarg.h>
 #include <stdio.h>
 
+#include "hal.h"
+
 const char *ctl_error_str(int code)
 {
     switch (code) {
@@ -57,8 +59,8 @@ int ctl_finite(const double *x, int n)
 
 void ctl_params_default(ctl_params *p)
 {
-    /* Data sheet range (pa10-6c.md, medium confidence). */
-    static const double lim_deg[CTL_NJ] = { 177.0, 91.0, 137.0, 255.0, 165.0, 255.0 };
+    /* Data sheet range (pa10-6c.md, medium confidence): the one table in hal.h. */
+    static const double lim_deg[CTL_NJ] = HAL_PA10_RANGE_DEG;
     /* Speeds well below the data sheet (S1/S2 57, E1 114, wrist 360 deg/s):
      * a surgical arm next to a patient and staff moves slowly, and a slow
      * arm can be stopped in a short distance: at 30 deg/s and 100 deg/s^2
@@ -136,6 +138,11 @@ void ctl_params_default(ctl_params *p)
     p->adj.v_max = p->v_max_tcp;
     p->adj.qdot_max = sqrt(qn);
     p->adj.dt = p->dt;
+    /* In the loop (CVEL, LIN) the adjoint runs with memory: the numbers of
+     * the guidance controller, for the same reason (ctl_params.h). */
+    p->adj_wrist_band = CTL_ADJ_WRIST_BAND;
+    p->adj_type_b_tol = CTL_ADJ_TYPE_B_TOL;
+    p->adj_a_self = CTL_ADJ_A_SELF;
 
     p->meas_pos_tol = 0.0;
     p->meas_vel_factor = 1.2;
@@ -198,22 +205,67 @@ int ctl_params_check(const ctl_params *p, char *why, size_t why_len)
     if ((p->ik_cvel != CTL_IK_DLS && p->ik_cvel != CTL_IK_ADJOINT) ||
         (p->ik_lin != CTL_IK_DLS && p->ik_lin != CTL_IK_ADJOINT))
         return ctl_reject(why, why_len, CTL_E_INVAL, "unknown inverse kinematics method");
+    if (!nonneg(p->adj_wrist_band) || p->adj_wrist_band > 0.1 ||
+        !nonneg(p->adj_type_b_tol) || p->adj_type_b_tol > 0.1 || !pos(p->adj_a_self))
+        return ctl_reject(why, why_len, CTL_E_INVAL,
+                          "adj_wrist_band, adj_type_b_tol must be in [0, 0.1], adj_a_self > 0");
     if (!nonneg(p->meas_pos_tol) || !(isfinite(p->meas_vel_factor) && p->meas_vel_factor >= 1.0) ||
         !pos(p->track_err_max) || !nonneg(p->track_err_time))
         return ctl_reject(why, why_len, CTL_E_INVAL, "bad measured-state check parameters");
     return CTL_OK;
 }
 
-int ctl_ik(const ctl_params *p, ctl_ik_method method, const pa10_fk *fk,
-           const kin_vec6 *x, kin_vec6 *qd)
+void ctl_adjoint_loop_params(const ctl_params *p, double wrist_band, double type_b_tol,
+                             double a_self, kin_adjoint_params *ap)
+{
+    *ap = p->adj;
+    ap->dt = p->dt; /* one period is what the result is applied for */
+    if (wrist_band > ap->eps_wrist)
+        ap->eps_wrist = wrist_band;
+    if (type_b_tol > ap->eps_type_b)
+        ap->eps_type_b = type_b_tol;
+    /* the self-motion brakes within what W1 and W3 can do */
+    ap->qdd_self = a_self;
+    if (p->qdd_max[3] < ap->qdd_self)
+        ap->qdd_self = p->qdd_max[3];
+    if (p->qdd_max[5] < ap->qdd_self)
+        ap->qdd_self = p->qdd_max[5];
+}
+
+int ctl_ik_step(const ctl_params *p, ctl_ik_method method, const pa10_fk *fk,
+                const kin_vec6 *x, kin_vec6 *qd, kin_adjoint_state *st,
+                kin_adjoint_info *info)
 {
     int rc;
     if (method == CTL_IK_ADJOINT) {
-        kin_adjoint_params ap = p->adj;
-        ap.dt = p->dt; /* one period is what the result is applied for */
-        rc = pa10_ik_adjoint(&p->kin, fk, PA10_POINT_TCP, &ap, x, qd, NULL);
+        kin_adjoint_params ap;
+        if (st) {
+            /* (6.40)/(6.52) with the memory of kin_ik.h: inside the band the
+             * escape (type A (6.65) toward q4*, then type B (6.58)/(6.66))
+             * keeps the direction chosen when it began. */
+            ctl_adjoint_loop_params(p, p->adj_wrist_band, p->adj_type_b_tol, p->adj_a_self,
+                                    &ap);
+        } else {
+            ap = p->adj;
+            ap.dt = p->dt; /* one period is what the result is applied for */
+        }
+        rc = pa10_ik_adjoint_step(&p->kin, fk, PA10_POINT_TCP, &ap, x, qd, info, st);
     } else {
         rc = pa10_ik_dls(&p->kin, fk, PA10_POINT_TCP, &p->dls, x, qd, NULL);
+        if (rc == KIN_OK) {
+            if (st)
+                kin_adjoint_state_init(st);
+            if (info) {
+                const kin_adjoint_info none = { ADJ_ZERO, 0.0, 0.0, 1, 0.0 };
+                *info = none;
+            }
+        }
     }
     return rc == KIN_OK ? CTL_OK : CTL_E_KIN;
+}
+
+int ctl_ik(const ctl_params *p, ctl_ik_method method, const pa10_fk *fk,
+           const kin_vec6 *x, kin_vec6 *qd)
+{
+    return ctl_ik_step(p, method, fk, x, qd, NULL, NULL);
 }

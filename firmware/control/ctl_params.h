@@ -75,6 +75,24 @@ typedef enum {
     CTL_IK_ADJOINT = 1   /* adjoint Jacobian (6.40), (6.52) */
 } ctl_ik_method;
 
+/* The adjoint inverse in a closed loop (kin_ik.h, pa10_ik_adjoint_step):
+ * the defaults of the band around the wrist singularity inside which the
+ * type-A/B decision is held, of the type-B tolerance and of the self-motion's
+ * deceleration. One definition for every controller that runs the adjoint
+ * with memory (CVEL, LIN: ctl_params; guidance: gvf_params has the same
+ * three numbers). Reasons (docs/kinematics.md, "the adjoint with memory"):
+ *   wrist band 5e-3 (|s5|, 0.29 deg; 0.57 deg while a decision is held):
+ *     above what the drives' compliance does to W2 in the loop (~2 mrad at
+ *     a 4-10 N push, ~4 mrad at 8-20 N on the MuJoCo plant; under CVEL the
+ *     W1/W3 self-motion alone rocks W2 by ~1e-7 rad, enough to flip
+ *     sgn(det J) of (6.59) with the library's 1e-9);
+ *   type-B tolerance 2e-3 (|g| / |t| of (6.62)-(6.64): 0.11 deg of W1);
+ *   self-motion deceleration 1.75 rad/s^2 (half the wrist's qdd_max), so
+ *     that the type-A self-motion (6.65) lands on the type-B pose. */
+#define CTL_ADJ_WRIST_BAND 5e-3
+#define CTL_ADJ_TYPE_B_TOL 2e-3
+#define CTL_ADJ_A_SELF 1.75
+
 /* Measured joint state, as read from the HAL. */
 typedef struct {
     double q[CTL_NJ];    /* [rad] */
@@ -130,6 +148,13 @@ typedef struct {
     ctl_ik_method ik_lin;      /* inverse for LIN */
     kin_dls_params dls;
     kin_adjoint_params adj;    /* its dt is replaced by the control period */
+    /* The adjoint with memory in CVEL and LIN (ctl_ik_step with a state;
+     * defaults CTL_ADJ_*, above). 0 band and tolerance: the library's
+     * adj.eps_wrist / adj.eps_type_b, i.e. practically no memory. */
+    double adj_wrist_band;     /* |s5| below which the decision is held [-] */
+    double adj_type_b_tol;     /* |g| / |t| below which the command is type B [-] */
+    double adj_a_self;         /* deceleration of the type-A self-motion [rad/s^2]
+                                  (used <= qdd_max of W1 and W3) */
 
     /* Checks of the measured state (safety layer). */
     double meas_pos_tol;       /* fault when q is beyond [q_min, q_max] by more [rad] */
@@ -161,10 +186,33 @@ int ctl_reject(char *why, size_t why_len, int code, const char *fmt, ...)
 
 /* Twist x = [v; w] of the TCP (base frame) to joint velocities with the
  * chosen singularity-robust inverse, at the pose fk. The adjoint's dt is the
- * control period p->dt (kin_ik.h: clips the type-A self-motion).
+ * control period p->dt (kin_ik.h: clips the type-A self-motion). The adjoint
+ * here is the stateless pa10_ik_adjoint with the library's band p->adj; a
+ * controller that calls it every cycle uses ctl_ik_step with its state.
  * CTL_OK, or CTL_E_KIN (qd untouched). */
 int ctl_ik(const ctl_params *p, ctl_ik_method method, const pa10_fk *fk,
            const kin_vec6 *x, kin_vec6 *qd);
+
+/* The adjoint's parameters for a controller that runs it with memory,
+ * every cycle: p->adj with dt = p->dt, eps_wrist = max(adj.eps_wrist,
+ * wrist_band), eps_type_b = max(adj.eps_type_b, type_b_tol) (never tighter
+ * than the library's), qdd_self = min(a_self, qdd_max of W1, W3). */
+void ctl_adjoint_loop_params(const ctl_params *p, double wrist_band, double type_b_tol,
+                             double a_self, kin_adjoint_params *ap);
+
+/* ctl_ik with memory: with method CTL_IK_ADJOINT and st != NULL the adjoint
+ * runs as pa10_ik_adjoint_step with *st (kin_ik.h) and the parameters of
+ * ctl_adjoint_loop_params(p, p->adj_wrist_band, p->adj_type_b_tol,
+ * p->adj_a_self): inside the band around the wrist singularity the type-A/B
+ * decision (6.62)-(6.66) is kept from cycle to cycle, so a wobbling W2 does
+ * not flip sgn(det J) (6.59) and with it the self-motion (6.65). With DLS,
+ * *st is cleared (a later switch to the adjoint decides afresh). st = NULL:
+ * exactly ctl_ik. info (may be NULL) gets the adjoint's kin_adjoint_info;
+ * with DLS its kind is ADJ_ZERO. Allocation-free; the result depends on the
+ * arguments and *st only. CTL_OK, or CTL_E_KIN (qd and *st untouched). */
+int ctl_ik_step(const ctl_params *p, ctl_ik_method method, const pa10_fk *fk,
+                const kin_vec6 *x, kin_vec6 *qd, kin_adjoint_state *st,
+                kin_adjoint_info *info);
 
 /* 1 if all n entries are finite. */
 int ctl_finite(const double *x, int n);

@@ -38,6 +38,9 @@ void cvel_start(cvel_state *s, const cvel_cmd *cmd)
     memcpy(s->tw_last, cmd->twist, sizeof s->tw_last);
     s->t_set = 0.0;
     s->stale = 0;
+    /* a new motion decides its escape afresh */
+    kin_adjoint_state_init(&s->adj);
+    s->adj_kind = -1;
 }
 
 void cvel_set(cvel_state *s, const cvel_cmd *cmd, double t)
@@ -98,11 +101,16 @@ int cvel_step(cvel_state *s, const ctl_params *p, const ctl_joint_state *js, dou
         memcpy(x.v, tw, sizeof x.v);
     }
 
-    /* Fig. 4.13: SR inverse (thesis chapter 6), then the position limits. */
+    /* Fig. 4.13: SR inverse (thesis chapter 6), then the position limits.
+     * The adjoint (6.40)/(6.52) runs with the memory s->adj, so that at the
+     * wrist singularity the sign of the self-motion (6.65) does not follow
+     * the sign of the measured s5 (6.59) from cycle to cycle. */
     kin_vec6 qd;
-    int rc = ctl_ik(p, p->ik_cvel, &fk, &x, &qd);
+    kin_adjoint_info ai;
+    int rc = ctl_ik_step(p, p->ik_cvel, &fk, &x, &qd, &s->adj, &ai);
     if (rc != CTL_OK)
         return rc;
+    s->adj_kind = p->ik_cvel == CTL_IK_ADJOINT ? (int)ai.kind : -1;
     safety_joint_limit_brake(p, js->q, qd.v, qd_cmd);
     return CTL_OK;
 }

@@ -18,6 +18,14 @@
  *                         +-------- cvel_set(cmd, t) ----------+
  *   FRESH: twist = set point.  STALE: twist = last twist ramped to zero.
  *
+ * With the adjoint the inverse runs with memory (ctl_ik_step, kin_ik.h
+ * pa10_ik_adjoint_step): inside p->adj_wrist_band around the wrist
+ * singularity the escape (type-A self-motion (6.65) toward the W1 angle
+ * where the command becomes type B, then type B (6.58)/(6.66)) keeps the
+ * direction chosen when it began; without it, W2 rocking by 1e-7 rad under
+ * the self-motion's own reaction flipped sgn(det J) (6.59) and W1/W3
+ * reversed every few hundred ms (docs/controllers.md, CVEL).
+ *
  * done is always 0. Cost of a step: one forward kinematics, one Jacobian or
  * adjugate and a 6x6 solve (a few microseconds).
  */
@@ -47,6 +55,10 @@ typedef struct {
     double t_set;          /* controller time of the set point [s] */
     double tw_last[6];     /* last twist used, in set.frame: where a ramp starts */
     int stale;
+    kin_adjoint_state adj; /* the adjoint's held type-A/B decision at the wrist
+                              singularity (kin_ik.h, ctl_ik_step); reset by
+                              cvel_start, kept across cvel_set */
+    int adj_kind;          /* kin_adjoint_case of the last step; -1 with DLS */
 } cvel_state;
 
 /* Finite, known frame, |v| <= v_max_tcp, |w| <= w_max_tcp.

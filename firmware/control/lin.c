@@ -26,6 +26,8 @@ void lin_init(lin_state *s)
     memset(s, 0, sizeof *s);
     s->q0.w = s->q1.w = 1.0;
     kin_m3_identity(&s->R1);
+    kin_adjoint_state_init(&s->adj);
+    s->adj_kind = -1;
 }
 
 static void plan(lin_state *s, const ctl_params *p, const kin_pose *start,
@@ -100,9 +102,10 @@ void lin_reference(const lin_state *s, double tau, kin_pose *ref, kin_vec6 *twis
 }
 
 /* The control law at plan time tau with a command held for h: the twist
- * (lin.h) and the joint velocities. */
+ * (lin.h) and the joint velocities. adj: the adjoint's memory (the cycle's
+ * s->adj, or the path check's own); its case goes to *adj_kind. */
 static int law(const lin_state *s, const ctl_params *p, const pa10_fk *fk, double tau,
-               double h, kin_vec6 *qd)
+               double h, kin_adjoint_state *adj, int *adj_kind, kin_vec6 *qd)
 {
     double s_now = profile(s->T, tau, NULL);
     double s_next = profile(s->T, tau + h, NULL);
@@ -117,7 +120,15 @@ static int law(const lin_state *s, const ctl_params *p, const pa10_fk *fk, doubl
                  p->kp_lin * (p_ref.v[i] - fk->base_T_tcp.p.v[i]);
         x.v[i + 3] = ds * s->theta * s->axis.v[i] + p->ko_lin * e_o.v[i];
     }
-    return ctl_ik(p, p->ik_lin, fk, &x, qd);
+    /* (6.40)/(6.52) with memory near the wrist singularity (ctl_ik_step):
+     * the feedback keeps the twist non-zero in every cycle, and a W2 that
+     * wobbles about s5 = 0 must not flip the self-motion (6.65) with the
+     * sign of det J (6.59). */
+    kin_adjoint_info ai;
+    int rc = ctl_ik_step(p, p->ik_lin, fk, &x, qd, adj, &ai);
+    if (rc == CTL_OK && adj_kind)
+        *adj_kind = p->ik_lin == CTL_IK_ADJOINT ? (int)ai.kind : -1;
+    return rc;
 }
 
 /* Position and orientation error of the TCP against the target. */
@@ -133,6 +144,9 @@ static void target_error(const lin_state *s, const pa10_fk *fk, double *e_pos, d
 void lin_start(lin_state *s, const ctl_params *p, const ctl_joint_state *js,
                const lin_cmd *cmd)
 {
+    /* a new motion decides its escape afresh; lin_set (in place) keeps it */
+    kin_adjoint_state_init(&s->adj);
+    s->adj_kind = -1;
     lin_set(s, p, js, cmd, 0.0);
 }
 
@@ -158,7 +172,7 @@ int lin_step(lin_state *s, const ctl_params *p, const ctl_joint_state *js, doubl
         return CTL_OK;
     const double tau = t - s->t_plan;
     kin_vec6 qd;
-    int rc = law(s, p, &fk, tau, p->dt, &qd);
+    int rc = law(s, p, &fk, tau, p->dt, &s->adj, &s->adj_kind, &qd);
     if (rc != CTL_OK)
         return rc;
     memcpy(qd_cmd, qd.v, CTL_NJ * sizeof qd_cmd[0]);
@@ -242,7 +256,7 @@ static int check_path(const ctl_params *p, const ctl_joint_state *js, const kin_
             return ctl_reject(why, why_len, CTL_E_UNREACHABLE,
                               "LIN: path diverges at sample %d of %d", k, n);
         kin_vec6 qd;
-        if (law(&s, p, &fk, tau, h, &qd) != CTL_OK)
+        if (law(&s, p, &fk, tau, h, &s.adj, NULL, &qd) != CTL_OK)
             return ctl_reject(why, why_len, CTL_E_UNREACHABLE,
                               "LIN: inverse kinematics failed at sample %d of %d (t = %.3f s)",
                               k, n, tau);

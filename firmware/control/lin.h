@@ -20,7 +20,8 @@
  *     x = [ v_ff + kp_lin (p_ref - p) ;  w_ff + ko_lin e_o ],
  *     e_o = kin_orientation_error_base(R_ref, R)   (rotation vector from the
  *           measured TCP orientation to the reference, base frame, (5.10)-(5.13)),
- * then joint velocities by the SR inverse p->ik_lin (thesis chapter 6). As in
+ * then joint velocities by the SR inverse p->ik_lin (thesis chapter 6; the
+ * adjoint with memory, ctl_ik_step, as in CVEL: cvel.h). As in
  * PTP the feed-forward is the secant over the coming cycle (the drive holds
  * the command for dt): v_ff = (p_ref(t + dt) - p_ref(t)) / dt, w_ff likewise.
  *
@@ -34,8 +35,10 @@
  *   - a joint speed above qd_max                             CTL_E_VEL_LIMIT
  *   - a joint acceleration above qdd_max                     CTL_E_ACC_LIMIT
  *   - a final pose error above lin_check_tol_pos/_ori         CTL_E_UNREACHABLE
- * naming the joint and the sample. Cost: n forward kinematics and inverses,
- * about 1-3 us each: a few milliseconds for a long line.
+ * naming the joint and the sample. The simulation runs the same law with its
+ * own adjoint memory from the reset state, as lin_start leaves it. Cost: n
+ * forward kinematics and inverses, about 1-3 us each: a few milliseconds for
+ * a long line.
  * The check is only valid for the q it was given: the state manager starts
  * LIN through the Init (hold) sub-state, so the arm rests where it was
  * checked. lin_start() plans again from the measured pose at start.
@@ -81,6 +84,10 @@ typedef struct {
     double t_plan;      /* controller time where the plan starts [s] */
     int active;
     int done;
+    kin_adjoint_state adj; /* the adjoint's held type-A/B decision at the wrist
+                              singularity (kin_ik.h, ctl_ik_step); reset by
+                              lin_init and lin_start, kept across lin_set */
+    int adj_kind;          /* kin_adjoint_case of the last step; -1 with DLS */
 } lin_state;
 
 /* Target as a pose. CTL_OK (cmd filled) or CTL_E_INVAL, CTL_E_NOT_FINITE,

@@ -12,9 +12,12 @@
 #include <string.h>
 #include <strings.h>
 
+#include "core/numlist.h"
+#include "hal.h"
+
 #define DEG (M_PI / 180.0)
 
-static const double limit_deg[6] = { 177, 91, 137, 255, 165, 255 };
+static const double limit_deg[HAL_NJ] = HAL_PA10_RANGE_DEG;
 
 void config_defaults(modicas_config *c)
 {
@@ -183,23 +186,6 @@ typedef struct {
     int failed;
 } load_ctx;
 
-static int parse_doubles(const char *value, int count, double *out)
-{
-    const char *s = value;
-    for (int i = 0; i < count; i++) {
-        char *end;
-        errno = 0;
-        double v = strtod(s, &end);
-        if (end == s || errno == ERANGE || !isfinite(v))
-            return -1;
-        out[i] = v;
-        s = end;
-        while (*s == ' ' || *s == '\t' || *s == ',')
-            s++;
-    }
-    return *s == '\0' ? 0 : -1;
-}
-
 static int handle_key(void *user, const char *section, const char *name, const char *value)
 {
     load_ctx *lc = user;
@@ -223,7 +209,7 @@ static int handle_key(void *user, const char *section, const char *name, const c
     switch (k->type) {
     case K_DOUBLE: {
         double v[6];
-        if (parse_doubles(value, k->count, v) != 0)
+        if (numlist_parse(value, k->count, v) != NUMLIST_OK)
             FAIL("expected %d number%s, got '%s'", k->count, k->count > 1 ? "s" : "", value);
         for (int i = 0; i < k->count; i++) {
             if (v[i] < k->min || v[i] > k->max)

@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "core/flagnames.h"
 #include "core/runtime_params.h"
 #include "fts/hpl_fts_config.h"
 
@@ -84,28 +85,14 @@ static uint8_t brake_mask(const modicas_runtime *rt)
 
 const char *runtime_fault_string(uint32_t faults, char *buf, size_t len)
 {
-    static const struct { uint32_t bit; const char *name; } names[] = {
+    static const flag_name names[] = {
         { FAULT_DRIVE, "DRIVE" }, { FAULT_DRIVE_WATCHDOG, "DRIVE_WATCHDOG" },
         { FAULT_HAL_READ, "HAL_READ" }, { FAULT_HAL_WRITE, "HAL_WRITE" },
         { FAULT_SAFETY, "SAFETY" }, { FAULT_FTS, "FTS" }, { FAULT_NAV, "NAV" },
         { FAULT_OVERRUN, "OVERRUN" }, { FAULT_HOST_LOST, "HOST_LOST" },
         { FAULT_TASK, "TASK" }, { FAULT_FATAL, "FATAL" },
     };
-    size_t used = 0;
-    if (len == 0)
-        return buf;
-    buf[0] = '\0';
-    for (size_t i = 0; i < sizeof(names) / sizeof(names[0]); i++) {
-        if (!(faults & names[i].bit))
-            continue;
-        int w = snprintf(buf + used, len - used, "%s%s", used ? "|" : "", names[i].name);
-        if (w < 0 || (size_t)w >= len - used)
-            break;
-        used += (size_t)w;
-    }
-    if (used == 0)
-        snprintf(buf, len, "none");
-    return buf;
+    return flag_names_str(faults, names, sizeof(names) / sizeof(names[0]), buf, len);
 }
 
 /* ---- snapshot (seqlock) ---------------------------------------------------------- */

@@ -44,38 +44,54 @@ static int num(const char *s, double *out)
     return 0;
 }
 
-/* "V" or "V1,V2,...,V6" */
-static int num_list6(const char *s, double out[6])
+/* At most `max` comma-separated numbers "V1,V2,..."; how many in *n. */
+static int num_items(const char *s, double *out, int max, int *n)
 {
     char buf[256];
     snprintf(buf, sizeof(buf), "%s", s);
-    int n = 0;
+    *n = 0;
     char *save = NULL;
     for (char *p = strtok_r(buf, ",", &save); p; p = strtok_r(NULL, ",", &save)) {
-        if (n >= 6 || num(p, &out[n]) != 0)
+        if (*n >= max || num(p, &out[*n]) != 0)
             return -1;
-        n++;
+        (*n)++;
     }
-    if (n == 1)
-        for (int i = 1; i < 6; i++)
-            out[i] = out[0];
-    else if (n != 6)
-        return -1;
     return 0;
 }
 
+/* "V" or "V1,V2,...,V6" */
+static int num_list6(const char *s, double out[6])
+{
+    int n;
+    if (num_items(s, out, 6, &n) != 0 || (n != 1 && n != 6))
+        return -1;
+    for (int i = n; i < 6; i++)
+        out[i] = out[0];
+    return 0;
+}
+
+/* Exactly `count` comma-separated numbers. */
 static int num_list(const char *s, double *out, int count)
 {
-    char buf[256];
-    snprintf(buf, sizeof(buf), "%s", s);
-    int n = 0;
-    char *save = NULL;
-    for (char *p = strtok_r(buf, ",", &save); p; p = strtok_r(NULL, ",", &save)) {
-        if (n >= count || num(p, &out[n]) != 0)
-            return -1;
-        n++;
+    int n;
+    return num_items(s, out, count, &n) == 0 && n == count ? 0 : -1;
+}
+
+/* An option token after the positionals: `wait` (sets c->wait; returns 1)
+ * or KEY=VALUE (split in place into *k and *v; returns 0); else -1. */
+static int opt_token(char *tok, command *c, const char **k, const char **v)
+{
+    if (strcasecmp(tok, "wait") == 0) {
+        c->wait = 1;
+        return 1;
     }
-    return n == count ? 0 : -1;
+    char *eq = strchr(tok, '=');
+    if (!eq)
+        return -1;
+    *eq = '\0';
+    *k = tok;
+    *v = eq + 1;
+    return 0;
 }
 
 #define ERR(...) do { snprintf(err, errlen, __VA_ARGS__); return -1; } while (0)
@@ -95,16 +111,12 @@ static int need_nums(const tokens *t, int first, int count, double *out, char *e
 static int parse_opts(tokens *t, int first, command *c, char *err, size_t errlen)
 {
     for (int i = first; i < t->n; i++) {
-        char *tok = t->tok[i];
-        if (strcasecmp(tok, "wait") == 0) {
-            c->wait = 1;
+        const char *k, *v;
+        int o = opt_token(t->tok[i], c, &k, &v);
+        if (o == 1)
             continue;
-        }
-        char *eq = strchr(tok, '=');
-        if (!eq)
-            ERR("unexpected argument '%s'", tok);
-        *eq = '\0';
-        const char *k = tok, *v = eq + 1;
+        if (o != 0)
+            ERR("unexpected argument '%s'", t->tok[i]);
         if (c->kind == CMD_PTP && strcasecmp(k, "vmax") == 0) {
             if (num_list6(v, c->u.ptp.vmax) != 0)
                 ERR("vmax: expected one value or six, comma-separated [deg/s]");
@@ -178,16 +190,12 @@ static int parse_gvf(tokens *t, command *c, char *err, size_t errlen)
     double pts[VF_SPLINE_MAX_PTS][3];
     int npts = 0;
     for (int i = 2; i < t->n; i++) {
-        char *tok = t->tok[i];
-        if (strcasecmp(tok, "wait") == 0) {
-            c->wait = 1;
+        const char *k, *v;
+        int o = opt_token(t->tok[i], c, &k, &v);
+        if (o == 1)
             continue;
-        }
-        char *eq = strchr(tok, '=');
-        if (!eq)
-            ERR("GVF: unexpected argument '%s'", tok);
-        *eq = '\0';
-        const char *k = tok, *v = eq + 1;
+        if (o != 0)
+            ERR("GVF: unexpected argument '%s'", t->tok[i]);
         double x;
         if (strcasecmp(k, "at") == 0) {
             if (strcasecmp(v, "tcp") == 0) {

@@ -11,6 +11,8 @@
 #include <string.h>
 #include <strings.h>
 
+#include "core/numlist.h"
+
 void fts_tool_zero(fts_tool *t)
 {
     memset(t, 0, sizeof(*t));
@@ -83,23 +85,6 @@ int fts_tool_format(const fts_tool *t, const char *extra, char *buf, size_t len)
 
 /* ---- parsing ----------------------------------------------------------------- */
 
-static int parse_numbers(const char *value, int count, double *out)
-{
-    const char *s = value;
-    for (int i = 0; i < count; i++) {
-        char *end;
-        errno = 0;
-        double v = strtod(s, &end);
-        if (end == s || errno == ERANGE || !isfinite(v))
-            return -1;
-        out[i] = v;
-        s = end;
-        while (*s == ' ' || *s == '\t' || *s == ',')
-            s++;
-    }
-    return *s == '\0' ? 0 : -1;
-}
-
 typedef struct {
     fts_tool t;
     double C[6][6];
@@ -127,23 +112,23 @@ static int tool_key(void *user, const char *section, const char *key, const char
             PFAIL(FTS_TOOL_EINVAL, "[tool] name: longer than %d characters", FTS_TOOL_NAME_LEN - 1);
         strcpy(pc->t.name, value);
     } else if (strcasecmp(key, "mass_kg") == 0) {
-        if (parse_numbers(value, 1, &pc->t.mass) != 0)
+        if (numlist_parse(value, 1, &pc->t.mass) != NUMLIST_OK)
             PFAIL(FTS_TOOL_EPARSE, "[tool] mass_kg: expected a number, got '%s'", value);
         if (pc->t.mass < 0.0 || pc->t.mass > FTS_TOOL_MASS_MAX)
             PFAIL(FTS_TOOL_EINVAL, "[tool] mass_kg: %g outside [0, %g]", pc->t.mass, FTS_TOOL_MASS_MAX);
         pc->seen |= SEEN_MASS;
     } else if (strcasecmp(key, "com_mm") == 0) {
-        if (parse_numbers(value, 3, pc->t.com) != 0)
+        if (numlist_parse(value, 3, pc->t.com) != NUMLIST_OK)
             PFAIL(FTS_TOOL_EPARSE, "[tool] com_mm: expected 3 numbers, got '%s'", value);
         for (int i = 0; i < 3; i++)
             pc->t.com[i] *= 1e-3;
         pc->seen |= SEEN_COM;
     } else if (strcasecmp(key, "bias_n") == 0) {
-        if (parse_numbers(value, 3, pc->t.bias) != 0)
+        if (numlist_parse(value, 3, pc->t.bias) != NUMLIST_OK)
             PFAIL(FTS_TOOL_EPARSE, "[tool] bias_n: expected 3 numbers, got '%s'", value);
         pc->seen |= SEEN_BIAS_N;
     } else if (strcasecmp(key, "bias_nm") == 0) {
-        if (parse_numbers(value, 3, pc->t.bias + 3) != 0)
+        if (numlist_parse(value, 3, pc->t.bias + 3) != NUMLIST_OK)
             PFAIL(FTS_TOOL_EPARSE, "[tool] bias_nm: expected 3 numbers, got '%s'", value);
         pc->seen |= SEEN_BIAS_NM;
     } else if (strcasecmp(key, "residual_n") == 0 || strcasecmp(key, "residual_nm") == 0 ||
@@ -198,7 +183,7 @@ static int calib_key(void *user, const char *section, const char *key, const cha
     if (strncasecmp(key, "row", 3) != 0 || key[3] < '1' || key[3] > '6' || key[4] != '\0')
         PFAIL(FTS_TOOL_EPARSE, "[sensor] %s: unknown key (row1 .. row6)", key);
     r = key[3] - '1';
-    if (parse_numbers(value, 6, pc->C[r]) != 0)
+    if (numlist_parse(value, 6, pc->C[r]) != NUMLIST_OK)
         PFAIL(FTS_TOOL_EPARSE, "[sensor] %s: expected 6 numbers, got '%s'", key, value);
     pc->seen |= 1u << r;
     return 1;

@@ -24,9 +24,9 @@ void gvf_params_default(gvf_params *gp)
     gp->a_blend = 1.0;
     gp->alpha_blend = 2.0;
     gp->spline_hyst = 2e-3;
-    gp->wrist_band = 5e-3;
-    gp->type_b_tol = 2e-3;
-    gp->a_self = 1.75;
+    gp->wrist_band = CTL_ADJ_WRIST_BAND; /* the reasons: ctl_params.h */
+    gp->type_b_tol = CTL_ADJ_TYPE_B_TOL;
+    gp->a_self = CTL_ADJ_A_SELF;
 }
 
 static int pos(double x)
@@ -386,18 +386,9 @@ int gvf_step(gvf_state *s, const ctl_params *p, const gvf_params *gp, const ctl_
          * once, not afresh in every cycle (kin_ik.h). The band and the
          * type-B tolerance are those of a closed loop with a hand on the
          * handle (gvf_params); never tighter than the library's. */
-        kin_adjoint_params ap = p->adj;
+        kin_adjoint_params ap;
         kin_adjoint_info ai = { ADJ_ZERO, 0.0, 0.0, 1, 0.0 };
-        ap.dt = p->dt;
-        if (gp->wrist_band > ap.eps_wrist)
-            ap.eps_wrist = gp->wrist_band;
-        if (gp->type_b_tol > ap.eps_type_b)
-            ap.eps_type_b = gp->type_b_tol;
-        ap.qdd_self = gp->a_self;
-        if (p->qdd_max[3] < ap.qdd_self)
-            ap.qdd_self = p->qdd_max[3];
-        if (p->qdd_max[5] < ap.qdd_self)
-            ap.qdd_self = p->qdd_max[5];
+        ctl_adjoint_loop_params(p, gp->wrist_band, gp->type_b_tol, gp->a_self, &ap);
         ik_rc = pa10_ik_adjoint_step(&p->kin, fk, PA10_POINT_TCP, &ap, &x, &qd, &ai, &s->adj) ==
                         KIN_OK
                     ? CTL_OK

@@ -33,7 +33,7 @@
 #include <sys/stat.h>
 #include <vector>
 
-#include "hand_model.hpp"
+#include "hand_plant.hpp"
 
 extern "C" {
 #include "comm/cpm.h"
@@ -248,11 +248,7 @@ void poll_hand(void *user, cpm *parser, double) {
   h.mode = HAL_HAND_WRENCH;
   if (!d->done) {
     if (t >= d->ex->t_hand) {
-      Eigen::Vector3d p(s.tcp_p[0], s.tcp_p[1], s.tcp_p[2]);
-      Eigen::Quaterniond q(s.tcp_q[0], s.tcp_q[1], s.tcp_q[2], s.tcp_q[3]);
-      bool pressed = true;
-      bool more = d->hand->step(t, rt->dt, p, q.normalized().toRotationMatrix(), d->w, &pressed);
-      if (!more) {
+      if (!hand_step_sample(*d->hand, t, rt->dt, s, d->w)) {
         d->done = true;
         d->t_done = t;
         d->out->t_release = t;
@@ -266,14 +262,7 @@ void poll_hand(void *user, cpm *parser, double) {
   } else {
     h.switch_pressed = 0;
     if (!d->exit_sent && t > d->t_done + 0.3) {
-      command c;
-      char err[256];
-      if (scenario_parse_command("EXIT", &c, err, sizeof err) == 0) {
-        c.seq = 9999;
-        c.host = 1;
-        ack fail;
-        cpm_handle(parser, &c, &fail);
-      }
+      hand_run_exit(parser);
       d->exit_sent = true;
     }
   }
@@ -284,29 +273,11 @@ RunOut run_one(const Experiment &ex, double rate) {
   static std::unique_ptr<modicas_runtime> rt(new modicas_runtime);
   static std::unique_ptr<scenario> sc(new scenario);
   RunOut out;
-  modicas_config cfg;
-  config_defaults(&cfg);
-  std::strncpy(cfg.hal, "mujoco", sizeof(cfg.hal) - 1);
-  cfg.rate_hz = rate;
-  std::memcpy(cfg.q0, ex.q0, sizeof cfg.q0);
-  std::memcpy(cfg.tcp, ex.tcp, sizeof cfg.tcp);
-  cfg.fts_noise_sigma = HandConst::sensor_noise;
-  cfg.seed = 20240601;
-  char err[512];
-  if (config_validate(&cfg, err, sizeof err) != 0) {
-    out.error = std::string("config: ") + err;
-    return out;
-  }
+  const modicas_config cfg = hand_run_config(rate, ex.q0, ex.tcp);
   char line[2048];
   std::snprintf(line, sizeof line, "@0 INIT\n@1 START\n@2 UNLOCK\nt=%.3f %s\n", ex.t_gvf, ex.gvf.c_str());
-  if (scenario_parse(sc.get(), line, ex.name.c_str(), err, sizeof err) != 0) {
-    out.error = std::string("scenario: ") + err;
-    return out;
-  }
-  if (runtime_open(rt.get(), &cfg, err, sizeof err) != 0) {
-    out.error = std::string("runtime: ") + err;
-    return out;
-  }
+  out.error = hand_run_open(rt.get(), sc.get(), cfg, line, ex.name.c_str());
+  if (!out.error.empty()) return out;
   Hand hand(ex.hand);
   Driver drv{rt.get(), &hand, &ex, &out};
   cpm parser;

@@ -161,21 +161,6 @@ struct Session {
   ~Session() { modicas_close(m); }
 };
 
-int open_session(const Global &g, bool commands, Session &s, std::string &err) {
-  modicas_options o;
-  modicas_options_default(&o);
-  o.domain = g.domain;
-  o.partition = g.partition.c_str();
-  o.host_id = g.host_id;
-  o.lease_s = g.lease;
-  o.connect_timeout_s = g.connect_timeout;
-  o.commands = commands;
-  char e[512] = "";
-  int rc = modicas_open(&o, &s.m, e, sizeof e);
-  err = e;
-  return rc;
-}
-
 void report_error(const Global &g, int rc, const std::string &err, const char *tag = nullptr) {
   if (g.json) {
     json j{{"result", result_name(rc)}, {"error", err}};
@@ -186,7 +171,35 @@ void report_error(const Global &g, int rc, const std::string &err, const char *t
   }
 }
 
+// Opens the session (with the command channel or telemetry only); on failure
+// reports the error (under tag, if given) and returns its code.
+int open_session(const Global &g, bool commands, Session &s, const char *tag = nullptr) {
+  modicas_options o;
+  modicas_options_default(&o);
+  o.domain = g.domain;
+  o.partition = g.partition.c_str();
+  o.host_id = g.host_id;
+  o.lease_s = g.lease;
+  o.connect_timeout_s = g.connect_timeout;
+  o.commands = commands;
+  char e[512] = "";
+  int rc = modicas_open(&o, &s.m, e, sizeof e);
+  if (rc != MODICAS_OK) report_error(g, rc, e, tag);
+  return rc;
+}
+
 double timeout_for(const Global &g, bool wait) { return g.timeout > 0 ? g.timeout : (wait ? 300.0 : 5.0); }
+
+// Sends one command by tag and named values on an open session (with wait,
+// until TSK-DONE); the result in res, an error's text in err.
+int send_on(const Global &g, const Session &s, const char *tag, const std::vector<proto_named> &vals, bool wait,
+            modicas_result &res, std::string &err) {
+  char e[512] = "";
+  int rc = modicas_send_named(s.m, tag, vals.data(), static_cast<int>(vals.size()), wait ? MODICAS_WAIT : 0,
+                              timeout_for(g, wait), &res, e, sizeof e);
+  err = e;
+  return rc;
+}
 
 // Prints the outcome of one command (not GET's data) and returns the exit code.
 int report(const Global &g, int rc, const modicas_result &res, const std::string &err, const char *tag,
@@ -227,17 +240,12 @@ int report(const Global &g, int rc, const modicas_result &res, const std::string
 // Sends one command by tag and named values.
 int send_named(const Global &g, const char *tag, std::vector<proto_named> vals, bool wait) {
   Session s;
-  std::string err;
-  int rc = open_session(g, true, s, err);
-  if (rc != MODICAS_OK) {
-    report_error(g, rc, err, tag);
-    return exit_of(rc);
-  }
+  int rc = open_session(g, true, s, tag);
+  if (rc != MODICAS_OK) return exit_of(rc);
   modicas_result res;
-  char e[512] = "";
-  rc = modicas_send_named(s.m, tag, vals.data(), static_cast<int>(vals.size()), wait ? MODICAS_WAIT : 0,
-                          timeout_for(g, wait), &res, e, sizeof e);
-  return report(g, rc, res, e, tag, wait);
+  std::string err;
+  rc = send_on(g, s, tag, vals, wait, res, err);
+  return report(g, rc, res, err, tag, wait);
 }
 
 // ---- GET ----------------------------------------------------------------------------------
@@ -331,16 +339,12 @@ int do_get(const Global &g, const std::string &var) {
     if (var == t.first) tag = t.second;
   if (!tag) throw CLI::ValidationError("VAR", "expected joints, tcp, state, wrench or timing");
   Session s;
-  std::string err;
-  int rc = open_session(g, true, s, err);
-  if (rc != MODICAS_OK) {
-    report_error(g, rc, err, tag);
-    return exit_of(rc);
-  }
+  int rc = open_session(g, true, s, tag);
+  if (rc != MODICAS_OK) return exit_of(rc);
   modicas_result res;
-  char e[512] = "";
-  rc = modicas_send_named(s.m, tag, nullptr, 0, 0, timeout_for(g, false), &res, e, sizeof e);
-  if (rc != MODICAS_OK) return report(g, rc, res, e, tag, false);
+  std::string err;
+  rc = send_on(g, s, tag, {}, false, res, err);
+  if (rc != MODICAS_OK) return report(g, rc, res, err, tag, false);
   json j;
   try {
     j = get_json(var, res);
@@ -360,22 +364,17 @@ int do_get(const Global &g, const std::string &var) {
 int stream(const Global &g, const char *tag, const std::vector<proto_named> &vals,
            const std::vector<proto_named> &zero, double for_s, double rate) {
   Session s;
-  std::string err;
-  int rc = open_session(g, true, s, err);
-  if (rc != MODICAS_OK) {
-    report_error(g, rc, err, tag);
-    return exit_of(rc);
-  }
+  int rc = open_session(g, true, s, tag);
+  if (rc != MODICAS_OK) return exit_of(rc);
   modicas_result res;
-  char e[512] = "";
+  std::string err;
   const double t0 = modicas_now();
   const double period = 1.0 / (rate > 0 ? rate : 50.0);
   uint64_t sent = 0;
   double next = t0;
   do {
-    rc = modicas_send_named(s.m, tag, vals.data(), static_cast<int>(vals.size()), 0, timeout_for(g, false),
-                            &res, e, sizeof e);
-    if (rc != MODICAS_OK) return report(g, rc, res, e, tag, false);
+    rc = send_on(g, s, tag, vals, false, res, err);
+    if (rc != MODICAS_OK) return report(g, rc, res, err, tag, false);
     sent++;
     next += period;
     double wait = next - modicas_now();
@@ -383,9 +382,8 @@ int stream(const Global &g, const char *tag, const std::vector<proto_named> &val
   } while (for_s > 0 && modicas_now() - t0 < for_s && !g_stop);
   if (for_s > 0) {
     // The stream ends: stop at once rather than after the set point's timeout.
-    rc = modicas_send_named(s.m, tag, zero.data(), static_cast<int>(zero.size()), 0, timeout_for(g, false),
-                            &res, e, sizeof e);
-    if (rc != MODICAS_OK) return report(g, rc, res, e, tag, false);
+    rc = send_on(g, s, tag, zero, false, res, err);
+    if (rc != MODICAS_OK) return report(g, rc, res, err, tag, false);
   }
   if (g.json) {
     std::cout << json{{"tag", tag}, {"result", "done"}, {"sent", sent}}.dump() << std::endl;
@@ -450,12 +448,8 @@ Line status_line(const modicas_tel &rob, const modicas_tel *fts) {
 
 int do_monitor(const Global &g, double rate, long count, double duration) {
   Session s;
-  std::string err;
-  int rc = open_session(g, false, s, err);
-  if (rc != MODICAS_OK) {
-    report_error(g, rc, err);
-    return exit_of(rc);
-  }
+  int rc = open_session(g, false, s);
+  if (rc != MODICAS_OK) return exit_of(rc);
   char e[256] = "";
   rc = modicas_drm_start(s.m, 0, 1, nullptr, nullptr, e, sizeof e);
   if (rc != MODICAS_OK) {
@@ -555,12 +549,8 @@ void record_cb(void *user, const modicas_tel *t) {
 
 int do_record(const Global &g, const std::string &out, double duration, long count, bool best_effort) {
   Session s;
-  std::string err;
-  int rc = open_session(g, false, s, err);
-  if (rc != MODICAS_OK) {
-    report_error(g, rc, err);
-    return exit_of(rc);
-  }
+  int rc = open_session(g, false, s);
+  if (rc != MODICAS_OK) return exit_of(rc);
   Recorder r;
   r.max_rows = count;
   for (int i = 0; i < modicas_mdl_count(s.m); i++) {
@@ -651,12 +641,8 @@ int do_run(const Global &g, const std::string &path) {
     steps.push_back(s);
   }
   Session sess;
-  std::string err;
-  int rc = open_session(g, true, sess, err);
-  if (rc != MODICAS_OK) {
-    report_error(g, rc, err);
-    return exit_of(rc);
-  }
+  int rc = open_session(g, true, sess);
+  if (rc != MODICAS_OK) return exit_of(rc);
   for (const auto &s : steps) {
     if (g_stop) return kExitRefused;
     if (s.sleep) {
@@ -715,12 +701,8 @@ int do_run(const Global &g, const std::string &path) {
 
 int do_mdl(const Global &g) {
   Session s;
-  std::string err;
-  int rc = open_session(g, false, s, err);
-  if (rc != MODICAS_OK) {
-    report_error(g, rc, err);
-    return exit_of(rc);
-  }
+  int rc = open_session(g, false, s);
+  if (rc != MODICAS_OK) return exit_of(rc);
   if (g.json) {
     json entries = json::array();
     for (int i = 0; i < modicas_mdl_count(s.m); i++) {
@@ -757,12 +739,8 @@ int do_gvf(const Global &g, const std::string &spec_text, bool wait) {
     if (!spec.is_object()) throw CLI::ValidationError("--spec", "expects a JSON object");
   }
   Session s;
-  std::string err;
-  int rc = open_session(g, true, s, err);
-  if (rc != MODICAS_OK) {
-    report_error(g, rc, err, "GVF");
-    return exit_of(rc);
-  }
+  int rc = open_session(g, true, s, "GVF");
+  if (rc != MODICAS_OK) return exit_of(rc);
   const modicas_mdl_entry *e = modicas_mdl_find(s.m, "GVF");
   if (!e) {
     report_error(g, MODICAS_E_MDL, "the target does not offer GVF");
@@ -791,10 +769,9 @@ int do_gvf(const Global &g, const std::string &spec_text, bool wait) {
     if (proto_layout_find(&e->layout, it.key().c_str()) < 0)
       throw CLI::ValidationError("--spec", "'" + it.key() + "' is not a field of the target's GVF");
   modicas_result res;
-  char e2[512] = "";
-  rc = modicas_send_named(s.m, "GVF", vals.data(), static_cast<int>(vals.size()), wait ? MODICAS_WAIT : 0,
-                          timeout_for(g, wait), &res, e2, sizeof e2);
-  return report(g, rc, res, e2, "GVF", wait);
+  std::string err;
+  rc = send_on(g, s, "GVF", vals, wait, res, err);
+  return report(g, rc, res, err, "GVF", wait);
 }
 
 proto_named nv(const char *name, const std::vector<double> &v) {
@@ -820,14 +797,11 @@ int do_calibrate_tool(const Global &g, CalibCli &c) {
     throw CLI::ValidationError("--name", "a word of 1.." + std::to_string(FTS_TOOL_NAME_LEN - 1) +
                                              " characters without blanks, '=', ';' or '#'");
   Session s;
-  std::string err;
-  int rc = open_session(g, true, s, err);
-  if (rc != MODICAS_OK) {
-    report_error(g, rc, err);
-    return exit_of(rc);
-  }
+  int rc = open_session(g, true, s);
+  if (rc != MODICAS_OK) return exit_of(rc);
   c.o.verbose = c.o.verbose || !g.json;
   CalibrateToolResult r;
+  std::string err;
   rc = calibrate_tool(s.m, c.o, &r, &err);
   if (rc != MODICAS_OK) {
     report_error(g, rc, "calibrate-tool: " + err);
@@ -850,13 +824,9 @@ int do_calibrate_tool(const Global &g, CalibCli &c) {
   if (c.apply) {
     std::vector<double> mass{r.tool.mass}, com{r.tool.com[0], r.tool.com[1], r.tool.com[2]};
     modicas_result res;
-    char e[512] = "";
-    std::vector<proto_named> v{nv("mass", mass), nv("com", com)};
-    rc = modicas_send_named(s.m, "SET_TOOL", v.data(), static_cast<int>(v.size()), 0, timeout_for(g, false), &res, e,
-                            sizeof e);
+    rc = send_on(g, s, "SET_TOOL", {nv("mass", mass), nv("com", com)}, false, res, err);
     if (rc != MODICAS_OK) {
-      report_error(g, rc, std::string("calibrate-tool: SET tool: ") +
-                              (rc == MODICAS_E_REFUSED ? res.done.reason : e));
+      report_error(g, rc, "calibrate-tool: SET tool: " + (rc == MODICAS_E_REFUSED ? std::string(res.done.reason) : err));
       return exit_of(rc);
     }
   }

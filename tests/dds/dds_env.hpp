@@ -33,6 +33,14 @@ inline std::string tmpdir() {
 
 inline void loopback_env() { setenv("CYCLONEDDS_URI", MODICAS_LOOPBACK_URI, 1); }
 
+// A DDS partition of this test process's own, so that two test runs on one
+// machine (two clones, a developer and CI) never talk to each other's
+// targets on the same domain.
+inline const std::string &partition() {
+  static const std::string p = "modicas-test-" + std::to_string(getpid());
+  return p;
+}
+
 inline double now_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }

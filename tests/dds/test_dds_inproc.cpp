@@ -56,6 +56,7 @@ struct Target {
     comm_dds_options o;
     comm_dds_options_default(&o);
     o.domain = domain;
+    std::snprintf(o.partition, sizeof o.partition, "%s", dds_test::partition().c_str());
     o.host_lease = lease;
     EXPECT_EQ(comm_dds_open(comm.get(), &o, rt.get(), err, sizeof err), 0) << err;
     sc->n = 0;
@@ -89,6 +90,7 @@ struct Host {
     modicas_options o;
     modicas_options_default(&o);
     o.domain = domain;
+    o.partition = dds_test::partition().c_str();
     o.host_id = host_id;
     o.commands = commands;
     o.connect_timeout_s = timeout;
@@ -252,6 +254,7 @@ TEST(DdsInproc, AHostMustUseTheTargetsMdl) {
   modicas_options o;
   modicas_options_default(&o);
   o.domain = 65;
+  o.partition = dds_test::partition().c_str();
   o.lease_s = 5.0;
   modicas_client *m = nullptr;
   char e[256];

@@ -37,7 +37,7 @@ struct Daemon {
   unsigned domain;
   Daemon(unsigned d, const std::vector<std::string> &extra = {}) : domain(d) {
     std::vector<std::string> argv = {bin("modicasd"), "--hal", "mujoco", "--clock", "sim", "--pace", "1",
-                                     "--domain", std::to_string(d), "-v"};
+                                     "--domain", std::to_string(d), "--partition", dds_test::partition(), "-v"};
     argv.insert(argv.end(), extra.begin(), extra.end());
     EXPECT_TRUE(p.start(argv, "modicasd_" + std::to_string(d)));
   }
@@ -50,9 +50,19 @@ struct Daemon {
 };
 
 std::vector<std::string> cli(unsigned domain, std::vector<std::string> args) {
-  std::vector<std::string> v = {bin("modicas"), "--domain", std::to_string(domain)};
+  std::vector<std::string> v = {bin("modicas"), "--domain", std::to_string(domain), "--partition",
+                                dds_test::partition()};
   v.insert(v.end(), args.begin(), args.end());
   return v;
+}
+
+// INIT, START, UNLOCK from the CLI; a failure names the step and shows
+// what the CLI and modicasd said.
+void bring_up(unsigned domain, Daemon &d) {
+  for (const char *step : {"init", "start", "unlock"}) {
+    auto r = run(cli(domain, {step}), 60);
+    ASSERT_EQ(r.code, 0) << step << ": " << r.out << r.err << d.p.err();
+  }
 }
 
 json parse(const std::string &s) {
@@ -74,8 +84,14 @@ TEST(E2E, TheCliDrivesModicasdThroughAProcedure) {
   r = m({"get", "state", "--json"});
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(parse(r.out)["state"], "WAIT");
-  ASSERT_EQ(m({"start"}).code, 0);
-  ASSERT_EQ(m({"unlock"}).code, 0);
+  {
+    auto rr = m({"start"});
+    ASSERT_EQ(rr.code, 0) << "start: " << rr.out << rr.err << d.p.err();
+  }
+  {
+    auto rr = m({"unlock"});
+    ASSERT_EQ(rr.code, 0) << "unlock: " << rr.out << rr.err << d.p.err();
+  }
 
   // PTP and wait: TSK-DONE; the joint vector is the target.
   r = m({"ptp", "0", "20", "80", "0", "60", "0", "--wait", "--json"});
@@ -203,10 +219,16 @@ TEST(E2E, TheCliDrivesModicasdThroughAProcedure) {
     EXPECT_EQ(gaps, 0) << "a reliable recording has every cycle";
   }
 
-  ASSERT_EQ(m({"stop"}).code, 0);
+  {
+    auto rr = m({"stop"});
+    ASSERT_EQ(rr.code, 0) << "stop: " << rr.out << rr.err << d.p.err();
+  }
   r = m({"get", "state", "--json"});
   EXPECT_EQ(parse(r.out)["state"], "WAIT") << r.out;
-  ASSERT_EQ(m({"exit"}).code, 0);
+  {
+    auto rr = m({"exit"});
+    ASSERT_EQ(rr.code, 0) << "exit: " << rr.out << rr.err << d.p.err();
+  }
   EXPECT_EQ(d.p.wait(10), 0) << d.p.err();
   // Nobody there any more: exit code 3.
   r = m({"--connect-timeout", "0.3", "get", "joints"});
@@ -227,14 +249,13 @@ TEST(E2E, AHostKilledDuringJvelStopsTheArmWithinTheLease) {
   }
   Daemon d(D, {"--config", ini, "--host-lease", "0.3"});
   auto m = [&](std::vector<std::string> a) { return run(cli(D, a), 30); };
-  ASSERT_EQ(m({"init"}).code, 0) << d.p.err();
-  ASSERT_EQ(m({"start"}).code, 0);
-  ASSERT_EQ(m({"unlock"}).code, 0);
+  ASSERT_NO_FATAL_FAILURE(bring_up(D, d));
 
   // Watch the telemetry from here (reliable: every cycle).
   modicas_options o;
   modicas_options_default(&o);
   o.domain = D;
+  o.partition = dds_test::partition().c_str();
   o.commands = 0;
   modicas_client *watch = nullptr;
   char e[512];
@@ -350,9 +371,7 @@ TEST(E2E, CalibrateToolFindsThePlantsTrueTool) {
 
   // The controller's tool (0.15 kg) is wrong: at another orientation than
   // the start tare's the hand wrench shows it.
-  ASSERT_EQ(m({"init"}).code, 0) << d.p.err();
-  ASSERT_EQ(m({"start"}).code, 0);
-  ASSERT_EQ(m({"unlock"}).code, 0);
+  ASSERT_NO_FATAL_FAILURE(bring_up(D, d));
   ASSERT_EQ(m(other_pose).code, 0);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const double before = wrench_norm();

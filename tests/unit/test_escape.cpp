@@ -25,7 +25,7 @@
 #include <string>
 #include <vector>
 
-#include "../../host_tools/experiments/hand_model.hpp"
+#include "../../host_tools/experiments/hand_plant.hpp"
 #include "runtime_harness.hpp"
 #include "test_support.hpp"
 
@@ -68,11 +68,8 @@ void poll(void *user, cpm *parser, double) {
   hal_hand h{};
   h.mode = HAL_HAND_WRENCH;
   if (!d->done) {
-    Eigen::Vector3d p(s.tcp_p[0], s.tcp_p[1], s.tcp_p[2]);
-    Eigen::Quaterniond q(s.tcp_q[0], s.tcp_q[1], s.tcp_q[2], s.tcp_q[3]);
-    bool pressed = true;
     double w[6];
-    if (!d->hand->step(rt->t, rt->dt, p, q.normalized().toRotationMatrix(), w, &pressed)) {
+    if (!modicas_exp::hand_step_sample(*d->hand, rt->t, rt->dt, s, w)) {
       d->done = true;
       d->t_done = rt->t;
     }
@@ -81,14 +78,7 @@ void poll(void *user, cpm *parser, double) {
   } else {
     h.switch_pressed = 0;
     if (!d->exit_sent && rt->t > d->t_done + 0.3) {
-      command c;
-      char err[256];
-      if (scenario_parse_command("EXIT", &c, err, sizeof err) == 0) {
-        c.seq = 9999;
-        c.host = 1;
-        ack fail;
-        cpm_handle(parser, &c, &fail);
-      }
+      modicas_exp::hand_run_exit(parser);
       d->exit_sent = true;
     }
   }
@@ -101,30 +91,13 @@ EscapeRun runEscape(const char *ik, double rate, double force_scale, int legs = 
   static std::unique_ptr<modicas_runtime> rt(new modicas_runtime);
   static std::unique_ptr<scenario> sc(new scenario);
   EscapeRun out;
-  modicas_config cfg;
-  config_defaults(&cfg);
-  std::strncpy(cfg.hal, "mujoco", sizeof(cfg.hal) - 1);
-  cfg.rate_hz = rate;
-  for (int i = 0; i < 6; i++) {
-    cfg.q0[i] = kQ0Deg[i] * kDegE;
-    cfg.tcp[i] = 0.0;  // TCP = EE, as the thesis's 6.5
-  }
-  cfg.fts_noise_sigma = modicas_exp::HandConst::sensor_noise;
-  cfg.seed = 20240601;
-  char err[512];
-  if (config_validate(&cfg, err, sizeof err) != 0) {
-    out.error = std::string("config: ") + err;
-    return out;
-  }
+  double q0[6];
+  const double tcp[6] = {0, 0, 0, 0, 0, 0};  // TCP = EE, as the thesis's 6.5
+  for (int i = 0; i < 6; i++) q0[i] = kQ0Deg[i] * kDegE;
+  const modicas_config cfg = modicas_exp::hand_run_config(rate, q0, tcp);
   std::string text = std::string("@0 INIT\n@1 START\n@2 UNLOCK\nt=1.000 GVF axis at=tcp l=-1,0,0 kd=0.9 kv=5,5 ik=") + ik + "\n";  // the thesis's gains, as make experiments
-  if (scenario_parse(sc.get(), text.c_str(), "escape", err, sizeof err) != 0) {
-    out.error = std::string("scenario: ") + err;
-    return out;
-  }
-  if (runtime_open(rt.get(), &cfg, err, sizeof err) != 0) {
-    out.error = std::string("runtime: ") + err;
-    return out;
-  }
+  out.error = modicas_exp::hand_run_open(rt.get(), sc.get(), cfg, text.c_str(), "escape");
+  if (!out.error.empty()) return out;
   modicas_exp::HandSetup hs;
   hs.drive = modicas_exp::Drive::Line;
   hs.dir = kLine;
