@@ -145,6 +145,37 @@ void vf_constraint_eval(const vf_constraint *c, const kin_vec3 *p, const kin_vec
         }
         return;
     }
+    case VF_G_APEX: {
+        /* d: distance to the apex; n: the part of v_hint that the apex's
+         * tangent cone K does not admit, w = v - Pi_K(v) (Moreau), so that
+         * n . v = |w| and v - (n . v) n = Pi_K(v); v in K (or no hint): -a,
+         * along which every v in K has n . v <= 0 */
+        kin_v3_sub(p, &c->c, &x);
+        *d = kin_v3_norm(&x);
+        kin_v3_scale(&c->a, -1.0, n);
+        if (!v_hint)
+            return;
+        double va = kin_v3_dot(v_hint, &c->a);
+        kin_vec3 vr;
+        for (int i = 0; i < 3; i++)
+            vr.v[i] = v_hint->v[i] - va * c->a.v[i];
+        double rho = kin_v3_norm(&vr);
+        double sp = sin(c->r), cp = cos(c->r);
+        if (rho * cp <= va * sp)
+            return; /* in K: nothing to take away */
+        if (va * cp + rho * sp <= 0.0) {
+            /* in the polar cone K^o: the whole of v points into the apex */
+            double vn = kin_v3_norm(v_hint);
+            if (vn > 1e-15)
+                kin_v3_scale(v_hint, 1.0 / vn, n);
+            return;
+        }
+        /* between: w is along the outward normal of the generator through
+         * v's radial direction, cos(phi) r^ - sin(phi) a */
+        for (int i = 0; i < 3; i++)
+            n->v[i] = cp * vr.v[i] / rho - sp * c->a.v[i];
+        return;
+    }
     case VF_G_FIXED:
     default:
         *d = c->d;

@@ -61,6 +61,18 @@
  *               (h along a, rho radial); behind the apex d = -|p - c|.
  *               On the axis (rho = 0) the radial direction is taken from the
  *               velocity (the direction it would leave in).
+ *   VF_G_APEX   the cone's apex c, opening a, half-angle r, as a point
+ *               boundary: d = |p - c|; the normal depends on the velocity:
+ *               n = w / |w| with w = v - Pi_K(v), the part of v that the
+ *               apex's tangent cone K = {v : |v perp a| <= tan(r) v . a}
+ *               (the directions that leave the apex inside the cone) does
+ *               not admit, so n . v = |w| and the tangential part is Pi_K(v)
+ *               (Moreau's decomposition v = Pi_K(v) + Pi_K^o(v), the
+ *               normal/tangential split at a point where the wall has no
+ *               single normal); v in K: n = -a (n . v <= 0, untouched).
+ *               Shaped only (hard = 0): near the apex everything but the way
+ *               out fades as T(|p - c|) (5.23), the apex plane (PLANE) and
+ *               the wall (CONE) keep their braking envelopes.
  *
  * Pure; no globals, heap or I/O.
  */
@@ -82,21 +94,22 @@ double vf_cv_boundary(double c_v, double e_norm, double r_v, double mu_v, int n)
 /* (5.23), literal. */
 double vf_cu_target(double e_norm, double mu_e);
 
-/* The shaping T(d) above. mu > 0, c_out in [0, 1], n >= 1. */
+/* The shaping T(d) above. mu >= 0 (0: no band, T = 1 inside), c_out in
+ * [0, 1], n >= 1. */
 double vf_transition(double d, double mu, double c_out, int n);
 
 /* The braking envelope B(d) [speed] for deceleration a > 0 and period
  * dt > 0; 0 for d <= 0. */
 double vf_brake_speed(double d, double a, double dt);
 
-typedef enum { VF_G_FIXED = 0, VF_G_PLANE = 1, VF_G_CYL = 2, VF_G_CONE = 3 } vf_geom;
+typedef enum { VF_G_FIXED = 0, VF_G_PLANE = 1, VF_G_CYL = 2, VF_G_CONE = 3, VF_G_APEX = 4 } vf_geom;
 
 /* What a constraint bounds (telemetry). */
 typedef enum {
     VF_B_U = 0,         /* a boundary in the preferred directions (5.16) */
     VF_B_V = 1,         /* a volume's wall (5.17), (5.24) */
     VF_B_APPROACH = 2,  /* the fixture itself, approached under manual compensation (5.23) */
-    VF_B_APEX = 3       /* the cone's apex plane */
+    VF_B_APEX = 3       /* the cone's apex: its plane and its tangent cone */
 } vf_bkind;
 
 #define VF_MAX_CON 6
@@ -106,7 +119,7 @@ typedef struct {
     uint8_t kind;      /* vf_bkind */
     uint8_t n_exp;     /* exponent of the shaping, >= 1 */
     uint8_t hard;      /* 1: braking envelope, never crossed; 0: soft (c_out > 0) */
-    double mu;         /* transition width (> 0) [m or rad] */
+    double mu;         /* transition width (>= 0; 0: braking only) [m or rad] */
     double c_out;      /* compliance along n at and beyond the boundary */
     kin_vec3 c, a;     /* geometry (see above) */
     double r;          /* CYL radius [m]; CONE half-angle [rad] */

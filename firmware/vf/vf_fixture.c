@@ -235,14 +235,28 @@ static int eval_position(vf_fixture *f, const kin_pose *tcp, vf_eval *ev)
         kin_vec3 n;
         vf_constraint_eval(&cone, p, NULL, &d, &n);
         double cv = c_along(s->c_v, &n);
+        /* first, the apex as a point (5.25): within mu_E of it, what does
+         * not leave it inside the cone fades out (5.23). The wall alone
+         * cannot describe the apex: its normal is the generator's through
+         * the TCP, which flips as the TCP crosses the axis, and a push into
+         * the apex slid along one generator and stopped by the apex plane
+         * left a sideways velocity across the axis (chatter). */
+        vf_constraint *k = add_con(b, VF_G_APEX, VF_B_APEX, s->mu_e[0], 0.0, 1);
+        if (k) {
+            k->hard = 0;
+            k->c = cone.c;
+            k->a = cone.a;
+            k->r = cone.r;
+        }
         vf_constraint *c = add_con(b, VF_G_CONE, VF_B_V, s->mu_v, cv, s->n_exp);
         if (c) {
             c->c = cone.c;
             c->a = cone.a;
             c->r = cone.r;
         }
-        /* the apex plane: the tool stops at the apex (5.23's role in (5.25)) */
-        vf_constraint *ap = add_con(b, VF_G_PLANE, VF_B_APEX, s->mu_e[0], 0.0, 1);
+        /* the apex plane: braking only (mu = 0: the transition is the
+         * point's above), the hard stop at the apex */
+        vf_constraint *ap = add_con(b, VF_G_PLANE, VF_B_APEX, 0.0, 0.0, 1);
         if (ap) {
             ap->c = *ptar;
             ap->a = l;

@@ -16,9 +16,12 @@
  *   TUBE    LINE + a wall at radius r_V (5.17), (5.8.6.1)
  *   CONE    apex p_TAR, l1 points toward the apex: inside iff
  *           |e_Vp| <= |delta_Up| tan(phi) and delta_Up . l1 >= 0 (5.24);
- *           constraints: the cone surface (true distance) and the plane
- *           through the apex normal to l1 (the tool stops at the apex,
- *           the role (5.23) plays in the thesis's (5.25)) (5.8.6.2)
+ *           constraints: the apex as a point (VF_G_APEX: within mu_E of
+ *           it, every velocity but the way out inside the cone, the apex's
+ *           tangent cone K, fades as (5.23); the role of (5.25)'s
+ *           S^l = {e_p} with (5.23)), the cone surface (true distance) and
+ *           the plane through the apex normal to l1 (braking only: the hard
+ *           stop at the apex) (5.8.6.2)
  *   SPLINE  p_TAR = P(s^) (5.27), U = {l_tan} (5.29), e_p (5.30); the ends
  *           s = 0 and s = L are U boundaries measured along the curve
  *           (sigma = s^ + l_tan . (p_TCP - P(s^)), so beyond an end the
