@@ -6,6 +6,8 @@
 #include "control/safety.h"
 
 #include <math.h>
+
+#include "kin/kin_math.h"
 #include <stdio.h>
 #include <string.h>
 
@@ -109,31 +111,7 @@ int safety_ramp_to_zero(const ctl_params *p, const double qd_prev[CTL_NJ],
     return zero;
 }
 
-/* Largest speed toward a limit at distance d from which the joint stops
- * before it, decelerating at a with a command held for dt (see safety.h).
- * The fastest stop from v = (n + f) a dt (n integer, f in [0, 1)) holds
- * v, v - a dt, ..., f a dt for one cycle each, then 0, and covers
- *     D(v) = a dt^2 ((n + 1) f + n (n + 1) / 2).
- * D is continuous and increasing; this returns its inverse at d. Because
- * D(v) = v dt + D(v - a dt), a joint at or below the envelope is still
- * there in the next cycle after slowing by at most a dt: braking never needs
- * more than qdd_max, and the last step lands on the braking point. */
-static double brake_speed(double d, double a, double dt)
-{
-    if (!(d > 0.0))
-        return 0.0;
-    const double x = d / (a * dt * dt); /* distance in units of a dt^2 */
-    double n = floor(0.5 * (sqrt(8.0 * x + 1.0) - 1.0));
-    /* guard the floor against rounding: n (n + 1) / 2 <= x < (n + 1) (n + 2) / 2 */
-    while (n > 0.0 && 0.5 * n * (n + 1.0) > x)
-        n -= 1.0;
-    while (0.5 * (n + 1.0) * (n + 2.0) <= x)
-        n += 1.0;
-    double f = (x - 0.5 * n * (n + 1.0)) / (n + 1.0);
-    if (f > 1.0)
-        f = 1.0;
-    return (n + f) * a * dt;
-}
+/* The joints brake by the discrete envelope kin_brake_speed() (kin/kin_math.h). */
 
 unsigned safety_joint_limit_brake(const ctl_params *p, const double q[CTL_NJ],
                                   const double qd_in[CTL_NJ], double qd_out[CTL_NJ])
@@ -148,13 +126,13 @@ unsigned safety_joint_limit_brake(const ctl_params *p, const double q[CTL_NJ],
             continue;
         }
         if (v > 0.0) {
-            double vmax = brake_speed(p->q_max[i] - p->q_margin - q[i], p->qdd_max[i], p->dt);
+            double vmax = kin_brake_speed(p->q_max[i] - p->q_margin - q[i], p->qdd_max[i], p->dt);
             if (v > vmax) {
                 v = vmax;
                 braked |= 1u << i;
             }
         } else if (v < 0.0) {
-            double vmax = brake_speed(q[i] - (p->q_min[i] + p->q_margin), p->qdd_max[i], p->dt);
+            double vmax = kin_brake_speed(q[i] - (p->q_min[i] + p->q_margin), p->qdd_max[i], p->dt);
             if (-v > vmax) {
                 v = -vmax;
                 braked |= 1u << i;

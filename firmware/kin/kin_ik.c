@@ -100,26 +100,6 @@ static void scale6(const kin_vec6 *a, double k, kin_vec6 *out)
         out->v[i] = a->v[i] * k;
 }
 
-/* Largest speed at distance d from a stop point from which a motion that
- * decelerates by at most a dt per cycle (each command held for dt) stops
- * exactly there (the discrete braking envelope of firmware/control/safety.c:
- * the fastest stop from v = (m + f) a dt holds v, v - a dt, ..., f a dt and
- * covers a dt^2 ((m + 1) f + m (m + 1) / 2)). */
-static double brake_speed(double d, double a, double dt)
-{
-    if (!(d > 0.0))
-        return 0.0;
-    const double x = d / (a * dt * dt);
-    double m = floor(0.5 * (sqrt(8.0 * x + 1.0) - 1.0));
-    while (m > 0.0 && 0.5 * m * (m + 1.0) > x)
-        m -= 1.0;
-    while (0.5 * (m + 1.0) * (m + 2.0) <= x)
-        m += 1.0;
-    double f = (x - 0.5 * m * (m + 1.0)) / (m + 1.0);
-    if (f > 1.0)
-        f = 1.0;
-    return (m + f) * a * dt;
-}
 
 /* A regular pose: b from (6.52), sigma = sgn(det J) (6.59), qdot = sigma b n
  * (6.40), exact (6.53) or restricted (6.54). */
@@ -345,7 +325,7 @@ int pa10_ik_adjoint_step(const pa10_kin_params *kp, const pa10_fk *fk, pa10_poin
                 if (ap->dt > 0.0 && na.v[3] != 0.0) {
                     double w4_max = remaining / ap->dt;     /* lands within this cycle */
                     if (ap->qdd_self > 0.0) {
-                        const double wb = brake_speed(remaining, ap->qdd_self, ap->dt);
+                        const double wb = kin_brake_speed(remaining, ap->qdd_self, ap->dt);
                         if (wb < w4_max)
                             w4_max = wb;
                     }

@@ -228,3 +228,20 @@ int kin_all_finite(const double *x, int n)
             return 0;
     return 1;
 }
+
+double kin_brake_speed(double d, double a, double dt)
+{
+    if (!(d > 0.0))
+        return 0.0;
+    const double x = d / (a * dt * dt); /* distance in units of a dt^2 */
+    double n = floor(0.5 * (sqrt(8.0 * x + 1.0) - 1.0));
+    /* guard the floor against rounding: n (n + 1) / 2 <= x < (n + 1) (n + 2) / 2 */
+    while (n > 0.0 && 0.5 * n * (n + 1.0) > x)
+        n -= 1.0;
+    while (0.5 * (n + 1.0) * (n + 2.0) <= x)
+        n += 1.0;
+    double f = (x - 0.5 * n * (n + 1.0)) / (n + 1.0);
+    if (f > 1.0)
+        f = 1.0;
+    return (n + f) * a * dt;
+}

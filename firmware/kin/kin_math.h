@@ -78,6 +78,18 @@ int kin_m6_cholesky_solve(const kin_mat6 *s, const kin_vec6 *b, kin_vec6 *y);
 /* Finite check of a buffer of n doubles: 1 if every entry is finite. */
 int kin_all_finite(const double *x, int n);
 
+/* The discrete braking envelope: the largest speed at distance d >= 0 from a
+ * stop point from which a motion that slows by at most a dt per cycle (each
+ * command held for one period dt) stops exactly there. From v = (n + f) a dt
+ * (n whole, 0 <= f < 1) the fastest stop moves v, v - a dt, ..., f a dt for
+ * one period each, then 0, and covers D(v) = a dt^2 ((n + 1) f + n (n + 1) / 2).
+ * D is continuous and increasing; this returns its inverse at d. Because
+ * D(v) = v dt + D(v - a dt), a motion at or below the envelope is still there
+ * in the next cycle after slowing by at most a dt, and its last step lands on
+ * the stop point. d <= 0 or NaN: 0. Used by the safety layer's joint-limit
+ * brake, the fixtures' hard walls and the adjoint's self-motion. */
+double kin_brake_speed(double d, double a, double dt);
+
 #ifdef __cplusplus
 }
 #endif

@@ -6,6 +6,8 @@
 
 #include <math.h>
 
+#include "kin/kin_math.h"
+
 double vf_cu_boundary(double c_u, double delta_norm, double r_u, double mu_u, int inward)
 {
     if (inward)
@@ -49,18 +51,7 @@ double vf_transition(double d, double mu, double c_out, int n)
  * v, v - a dt, ..., f a dt for one period each, D(v) = v dt + D(v - a dt). */
 double vf_brake_speed(double d, double a, double dt)
 {
-    if (!(d > 0.0))
-        return 0.0;
-    const double x = d / (a * dt * dt); /* distance in units of a dt^2 */
-    double m = floor(0.5 * (sqrt(8.0 * x + 1.0) - 1.0));
-    while (m > 0.0 && 0.5 * m * (m + 1.0) > x) /* guard the floor against rounding */
-        m -= 1.0;
-    while (0.5 * (m + 1.0) * (m + 2.0) <= x)
-        m += 1.0;
-    double f = (x - 0.5 * m * (m + 1.0)) / (m + 1.0);
-    if (f > 1.0)
-        f = 1.0;
-    return (m + f) * a * dt;
+    return kin_brake_speed(d, a, dt);
 }
 
 /* A unit vector perpendicular to a (deterministic). */
