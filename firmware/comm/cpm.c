@@ -4,6 +4,8 @@
 #include "cpm.h"
 
 #include <math.h>
+
+#include "kin/kin_math.h"
 #include <stdio.h>
 #include <string.h>
 
@@ -57,13 +59,6 @@ static cmd_error from_ctl(int rc)
     }
 }
 
-static int finite_n(const double *x, int n)
-{
-    for (int i = 0; i < n; i++)
-        if (!isfinite(x[i]))
-            return 0;
-    return 1;
-}
 
 cmd_error cpm_handle(cpm *c, const command *cmd, ack *fail)
 {
@@ -108,7 +103,7 @@ cmd_error cpm_handle(cpm *c, const command *cmd, ack *fail)
     case CMD_LIN: {
         lin_cmd lc;
         kin_pose target;
-        if (!finite_n(cmd->u.lin.p, 3) || !finite_n(cmd->u.lin.R, 9))
+        if (!kin_all_finite(cmd->u.lin.p, 3) || !kin_all_finite(cmd->u.lin.R, 9))
             return refuse(c, cmd, fail, ERR_NOT_FINITE, "LIN: target not finite");
         memcpy(target.p.v, cmd->u.lin.p, sizeof(target.p.v));
         memcpy(target.R.m, cmd->u.lin.R, sizeof(target.R.m));
@@ -125,7 +120,7 @@ cmd_error cpm_handle(cpm *c, const command *cmd, ack *fail)
     case CMD_TRK:
         return refuse(c, cmd, fail, ERR_NOT_AVAILABLE, "not available in this build");
     case CMD_SET:
-        if (!finite_n(cmd->u.set.v, 12))
+        if (!kin_all_finite(cmd->u.set.v, 12))
             return refuse(c, cmd, fail, ERR_NOT_FINITE, "SET: value not finite");
         if (cmd->u.set.var == VAR_TCP) {
             for (int i = 0; i < 3; i++)
@@ -158,7 +153,7 @@ cmd_error cpm_handle(cpm *c, const command *cmd, ack *fail)
     case CMD_INIT: {
         const double *tcp = cmd->u.config.tcp;
         if (isfinite(tcp[0]) || isfinite(tcp[3])) {
-            if (!finite_n(tcp, 6))
+            if (!kin_all_finite(tcp, 6))
                 return refuse(c, cmd, fail, ERR_NOT_FINITE, "INIT: tcp not finite");
             for (int i = 0; i < 3; i++)
                 if (fabs(tcp[i]) > 1.0)

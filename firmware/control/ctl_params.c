@@ -6,6 +6,8 @@
 #include "control/ctl_params.h"
 
 #include <math.h>
+
+#include "kin/kin_math.h"
 #include <stdarg.h>
 #include <stdio.h>
 
@@ -150,23 +152,14 @@ void ctl_params_default(ctl_params *p)
     p->track_err_time = 0.1;
 }
 
-static int pos(double x)
-{
-    return isfinite(x) && x > 0.0;
-}
-
-static int nonneg(double x)
-{
-    return isfinite(x) && x >= 0.0;
-}
 
 int ctl_params_check(const ctl_params *p, char *why, size_t why_len)
 {
     if (!p)
         return ctl_reject(why, why_len, CTL_E_INVAL, "no parameters");
-    if (!pos(p->dt))
+    if (!kin_positive(p->dt))
         return ctl_reject(why, why_len, CTL_E_INVAL, "dt must be > 0");
-    if (!nonneg(p->q_margin))
+    if (!kin_nonneg(p->q_margin))
         return ctl_reject(why, why_len, CTL_E_INVAL, "q_margin must be >= 0");
     for (int i = 0; i < CTL_NJ; i++) {
         const char *n = ctl_joint_name(i);
@@ -174,43 +167,43 @@ int ctl_params_check(const ctl_params *p, char *why, size_t why_len)
             p->q_max[i] - p->q_min[i] <= 2.0 * p->q_margin)
             return ctl_reject(why, why_len, CTL_E_INVAL,
                               "joint %s: limits must leave room inside the margin", n);
-        if (!pos(p->qd_max[i]) || !pos(p->qdd_max[i]) || !nonneg(p->qddd_max[i]))
+        if (!kin_positive(p->qd_max[i]) || !kin_positive(p->qdd_max[i]) || !kin_nonneg(p->qddd_max[i]))
             return ctl_reject(why, why_len, CTL_E_INVAL,
                               "joint %s: qd_max, qdd_max must be > 0, qddd_max >= 0", n);
-        if (!pos(p->ptp_vmax[i]) || p->ptp_vmax[i] > p->qd_max[i] ||
-            !pos(p->ptp_amax[i]) || p->ptp_amax[i] > p->qdd_max[i])
+        if (!kin_positive(p->ptp_vmax[i]) || p->ptp_vmax[i] > p->qd_max[i] ||
+            !kin_positive(p->ptp_amax[i]) || p->ptp_amax[i] > p->qdd_max[i])
             return ctl_reject(why, why_len, CTL_E_INVAL,
                               "joint %s: PTP defaults must be in (0, hard limit]", n);
     }
-    if (!pos(p->v_max_tcp) || !pos(p->w_max_tcp) || !pos(p->a_max_tcp) ||
-        !pos(p->alpha_max_tcp) || !pos(p->v_max_coop))
+    if (!kin_positive(p->v_max_tcp) || !kin_positive(p->w_max_tcp) || !kin_positive(p->a_max_tcp) ||
+        !kin_positive(p->alpha_max_tcp) || !kin_positive(p->v_max_coop))
         return ctl_reject(why, why_len, CTL_E_INVAL, "TCP limits must be > 0");
-    if (!pos(p->lin_v_max) || p->lin_v_max > p->v_max_tcp || !pos(p->lin_a_max) ||
-        !pos(p->lin_w_max) || p->lin_w_max > p->w_max_tcp || !pos(p->lin_alpha_max))
+    if (!kin_positive(p->lin_v_max) || p->lin_v_max > p->v_max_tcp || !kin_positive(p->lin_a_max) ||
+        !kin_positive(p->lin_w_max) || p->lin_w_max > p->w_max_tcp || !kin_positive(p->lin_alpha_max))
         return ctl_reject(why, why_len, CTL_E_INVAL,
                           "LIN limits must be > 0 and within the TCP limits");
-    if (!nonneg(p->kp_ptp) || !nonneg(p->kp_lin) || !nonneg(p->ko_lin) ||
+    if (!kin_nonneg(p->kp_ptp) || !kin_nonneg(p->kp_lin) || !kin_nonneg(p->ko_lin) ||
         p->kp_ptp * p->dt >= 1.0 || p->kp_lin * p->dt >= 1.0 || p->ko_lin * p->dt >= 1.0)
         return ctl_reject(why, why_len, CTL_E_INVAL,
                           "gains must be >= 0 and gain * dt < 1 (discrete stability)");
-    if (!pos(p->ptp_tol) || !pos(p->lin_tol_pos) || !pos(p->lin_tol_ori) ||
-        !pos(p->lin_check_tol_pos) || !pos(p->lin_check_tol_ori))
+    if (!kin_positive(p->ptp_tol) || !kin_positive(p->lin_tol_pos) || !kin_positive(p->lin_tol_ori) ||
+        !kin_positive(p->lin_check_tol_pos) || !kin_positive(p->lin_check_tol_ori))
         return ctl_reject(why, why_len, CTL_E_INVAL, "tolerances must be > 0");
     if (p->lin_check_samples < 2 || p->lin_check_samples > 100000)
         return ctl_reject(why, why_len, CTL_E_INVAL, "lin_check_samples must be in [2, 100000]");
-    if (!nonneg(p->ws_margin) || !isfinite(p->ws_floor_z))
+    if (!kin_nonneg(p->ws_margin) || !isfinite(p->ws_floor_z))
         return ctl_reject(why, why_len, CTL_E_INVAL, "bad workspace parameters");
-    if (!pos(p->cmd_timeout))
+    if (!kin_positive(p->cmd_timeout))
         return ctl_reject(why, why_len, CTL_E_INVAL, "cmd_timeout must be > 0");
     if ((p->ik_cvel != CTL_IK_DLS && p->ik_cvel != CTL_IK_ADJOINT) ||
         (p->ik_lin != CTL_IK_DLS && p->ik_lin != CTL_IK_ADJOINT))
         return ctl_reject(why, why_len, CTL_E_INVAL, "unknown inverse kinematics method");
-    if (!nonneg(p->adj_wrist_band) || p->adj_wrist_band > 0.1 ||
-        !nonneg(p->adj_type_b_tol) || p->adj_type_b_tol > 0.1 || !pos(p->adj_a_self))
+    if (!kin_nonneg(p->adj_wrist_band) || p->adj_wrist_band > 0.1 ||
+        !kin_nonneg(p->adj_type_b_tol) || p->adj_type_b_tol > 0.1 || !kin_positive(p->adj_a_self))
         return ctl_reject(why, why_len, CTL_E_INVAL,
                           "adj_wrist_band, adj_type_b_tol must be in [0, 0.1], adj_a_self > 0");
-    if (!nonneg(p->meas_pos_tol) || !(isfinite(p->meas_vel_factor) && p->meas_vel_factor >= 1.0) ||
-        !pos(p->track_err_max) || !nonneg(p->track_err_time))
+    if (!kin_nonneg(p->meas_pos_tol) || !(isfinite(p->meas_vel_factor) && p->meas_vel_factor >= 1.0) ||
+        !kin_positive(p->track_err_max) || !kin_nonneg(p->track_err_time))
         return ctl_reject(why, why_len, CTL_E_INVAL, "bad measured-state check parameters");
     return CTL_OK;
 }

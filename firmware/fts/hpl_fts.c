@@ -4,6 +4,8 @@
 #include "hpl_fts.h"
 
 #include <math.h>
+
+#include "kin/kin_math.h"
 #include <stdio.h>
 #include <string.h>
 
@@ -37,15 +39,6 @@ void hpl_fts_params_default(hpl_fts_params *p, double period)
     p->stale_s = 0.005;
 }
 
-static int nonneg(double x)
-{
-    return isfinite(x) && x >= 0.0;
-}
-
-static int pos(double x)
-{
-    return isfinite(x) && x > 0.0;
-}
 
 /* 1 if R is a rotation (orthonormal to 1e-6, det +1). */
 static int is_rotation(const kin_mat3 *R)
@@ -68,7 +61,7 @@ static int is_rotation(const kin_mat3 *R)
 
 int hpl_fts_params_check(const hpl_fts_params *p, char *why, size_t len)
 {
-    if (!pos(p->period))
+    if (!kin_positive(p->period))
         BAD("loop period must be positive");
     if (!kin_all_finite(&p->calib[0][0], 36))
         BAD("calibration matrix not finite");
@@ -77,7 +70,7 @@ int hpl_fts_params_check(const hpl_fts_params *p, char *why, size_t len)
         BAD("sensor pose: not finite or not a rotation");
     if (!kin_all_finite(p->g_base, 3))
         BAD("gravity not finite");
-    if (!nonneg(p->tool.mass) || p->tool.mass > FTS_TOOL_MASS_MAX || !kin_all_finite(p->tool.com, 3) ||
+    if (!kin_nonneg(p->tool.mass) || p->tool.mass > FTS_TOOL_MASS_MAX || !kin_all_finite(p->tool.com, 3) ||
         !kin_all_finite(p->tool.bias, 6))
         BAD("tool: mass outside [0, %g] kg or values not finite", FTS_TOOL_MASS_MAX);
     if (p->mean_samples < 1 || p->mean_samples > FTS_MEAN_MAX)
@@ -86,16 +79,16 @@ int hpl_fts_params_check(const hpl_fts_params *p, char *why, size_t len)
     if (fts_lowpass_design(&d, p->filter_order, p->cutoff_hz, 1.0 / p->period) != FTS_FILTER_OK)
         BAD("low-pass: order %d outside 1..4 or cut-off %g Hz not in [0, %g) Hz", p->filter_order,
             p->cutoff_hz, 0.45 / p->period);
-    if (!nonneg(p->tare_s) || !nonneg(p->bias_tau_s) || !pos(p->bias_gate_f) || !pos(p->bias_gate_t))
+    if (!kin_nonneg(p->tare_s) || !kin_nonneg(p->bias_tau_s) || !kin_positive(p->bias_gate_f) || !kin_positive(p->bias_gate_t))
         BAD("tare_s, bias_tau_s must be >= 0, the bias gates > 0");
     /* the tracker's gain period / tau must stay a small fraction */
     if (p->bias_tau_s > 0.0 && p->bias_tau_s < 10.0 * p->period)
         BAD("bias_tau_s must be 0 or at least 10 loop periods");
-    if (!nonneg(p->still_v) || !nonneg(p->still_w))
+    if (!kin_nonneg(p->still_v) || !kin_nonneg(p->still_w))
         BAD("still thresholds must be >= 0");
-    if (!pos(p->overload_f) || !pos(p->overload_t) || !pos(p->range_f) || !pos(p->range_t))
+    if (!kin_positive(p->overload_f) || !kin_positive(p->overload_t) || !kin_positive(p->range_f) || !kin_positive(p->range_t))
         BAD("overload and range limits must be positive");
-    if (!nonneg(p->stale_s))
+    if (!kin_nonneg(p->stale_s))
         BAD("stale time must be >= 0");
     return HPL_FTS_OK;
 }
@@ -124,7 +117,7 @@ int hpl_fts_init(hpl_fts *f, const hpl_fts_params *p)
     int rc = setup(f, p);
     if (rc != HPL_FTS_OK) {
         hpl_fts_params d;
-        hpl_fts_params_default(&d, pos(p->period) ? p->period : 0.001);
+        hpl_fts_params_default(&d, kin_positive(p->period) ? p->period : 0.001);
         (void)setup(f, &d);
     }
     hpl_fts_restart(f);
@@ -150,7 +143,7 @@ void hpl_fts_restart(hpl_fts *f)
 int hpl_fts_set_tool(hpl_fts *f, double mass, const double com_ee[3])
 {
     int keep_mass = isnan(mass), keep_com = !com_ee || isnan(com_ee[0]);
-    if ((!keep_mass && (!nonneg(mass) || mass > FTS_TOOL_MASS_MAX)) ||
+    if ((!keep_mass && (!kin_nonneg(mass) || mass > FTS_TOOL_MASS_MAX)) ||
         (!keep_com && !kin_all_finite(com_ee, 3)))
         return HPL_FTS_E_PARAM;
     if (!keep_mass)

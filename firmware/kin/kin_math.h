@@ -19,6 +19,8 @@
 #ifndef MODICAS_KIN_MATH_H
 #define MODICAS_KIN_MATH_H
 
+#include <math.h>
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -77,6 +79,16 @@ int kin_m6_cholesky_solve(const kin_mat6 *s, const kin_vec6 *b, kin_vec6 *y);
 
 /* Finite check of a buffer of n doubles: 1 if every entry is finite. */
 int kin_all_finite(const double *x, int n);
+
+/* Parameter checks: 1 if x is finite and > 0, resp. >= 0 (NaN: 0). */
+static inline int kin_positive(double x)
+{
+    return isfinite(x) && x > 0.0;
+}
+static inline int kin_nonneg(double x)
+{
+    return isfinite(x) && x >= 0.0;
+}
 
 /* The discrete braking envelope: the largest speed at distance d >= 0 from a
  * stop point from which a motion that slows by at most a dt per cycle (each

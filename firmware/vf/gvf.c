@@ -5,6 +5,8 @@
 #include "vf/gvf.h"
 
 #include <math.h>
+
+#include "kin/kin_math.h"
 #include <string.h>
 
 void gvf_params_default(gvf_params *gp)
@@ -29,37 +31,28 @@ void gvf_params_default(gvf_params *gp)
     gp->a_self = CTL_ADJ_A_SELF;
 }
 
-static int pos(double x)
-{
-    return isfinite(x) && x > 0.0;
-}
-
-static int nonneg(double x)
-{
-    return isfinite(x) && x >= 0.0;
-}
 
 int gvf_params_check(const gvf_params *gp, char *why, size_t why_len)
 {
     if (!gp)
         return ctl_reject(why, why_len, CTL_E_INVAL, "GVF: no parameters");
-    if (!pos(gp->k_force) || !pos(gp->k_torque))
+    if (!kin_positive(gp->k_force) || !kin_positive(gp->k_torque))
         return ctl_reject(why, why_len, CTL_E_INVAL, "GVF: admittance gains must be > 0");
-    if (!nonneg(gp->f_dead) || !nonneg(gp->t_dead))
+    if (!kin_nonneg(gp->f_dead) || !kin_nonneg(gp->t_dead))
         return ctl_reject(why, why_len, CTL_E_INVAL, "GVF: dead bands must be >= 0");
-    if (!pos(gp->w_max) || !pos(gp->a_brake) || !pos(gp->alpha_brake))
+    if (!kin_positive(gp->w_max) || !kin_positive(gp->a_brake) || !kin_positive(gp->alpha_brake))
         return ctl_reject(why, why_len, CTL_E_INVAL, "GVF: w_max, a_brake, alpha_brake must be > 0");
-    if (!pos(gp->f_max) || !pos(gp->t_max) || gp->f_max <= gp->f_dead || gp->t_max <= gp->t_dead)
+    if (!kin_positive(gp->f_max) || !kin_positive(gp->t_max) || gp->f_max <= gp->f_dead || gp->t_max <= gp->t_dead)
         return ctl_reject(why, why_len, CTL_E_INVAL,
                           "GVF: overload limits must be > 0 and above the dead bands");
-    if (!pos(gp->ref_len) || !pos(gp->ref_ang))
+    if (!kin_positive(gp->ref_len) || !kin_positive(gp->ref_ang))
         return ctl_reject(why, why_len, CTL_E_INVAL, "GVF: reference length/angle must be > 0");
-    if (!nonneg(gp->t_blend) || !pos(gp->a_blend) || !pos(gp->alpha_blend))
+    if (!kin_nonneg(gp->t_blend) || !kin_positive(gp->a_blend) || !kin_positive(gp->alpha_blend))
         return ctl_reject(why, why_len, CTL_E_INVAL, "GVF: bad blend parameters");
-    if (!nonneg(gp->spline_hyst))
+    if (!kin_nonneg(gp->spline_hyst))
         return ctl_reject(why, why_len, CTL_E_INVAL, "GVF: spline_hyst must be >= 0");
-    if (!nonneg(gp->wrist_band) || gp->wrist_band > 0.1 || !nonneg(gp->type_b_tol) ||
-        gp->type_b_tol > 0.1 || !pos(gp->a_self))
+    if (!kin_nonneg(gp->wrist_band) || gp->wrist_band > 0.1 || !kin_nonneg(gp->type_b_tol) ||
+        gp->type_b_tol > 0.1 || !kin_positive(gp->a_self))
         return ctl_reject(why, why_len, CTL_E_INVAL,
                           "GVF: wrist_band, type_b_tol must be in [0, 0.1], a_self > 0");
     return CTL_OK;
