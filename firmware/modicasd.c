@@ -79,14 +79,14 @@ static void write_stats(const char *path, const exec_stats *st, const modicas_ru
             "\"sim_time_s\": %.6f, \"speed_x_realtime\": %.3f, "
             "\"late_p50_s\": %.9f, \"late_p99_s\": %.9f, \"late_p999_s\": %.9f, \"late_max_s\": %.9f, "
             "\"compute_p50_s\": %.9f, \"compute_p99_s\": %.9f, \"compute_max_s\": %.9f, "
-            "\"final_state\": \"%s\", \"faults\": %u}\n",
+            "\"pace_resyncs\": %" PRIu64 ", \"final_state\": \"%s\", \"faults\": %u}\n",
             st->cycles, st->overruns, st->wall_time, st->sim_time,
             st->wall_time > 0 ? st->sim_time / st->wall_time : 0.0,
             exec_hist_percentile(st->late_hist, 0.5), exec_hist_percentile(st->late_hist, 0.99),
             exec_hist_percentile(st->late_hist, 0.999), st->late_max,
             exec_hist_percentile(st->compute_hist, 0.5),
             exec_hist_percentile(st->compute_hist, 0.99), st->compute_max,
-            sys_state_name(rt->state), rt->faults);
+            st->pace_resyncs, sys_state_name(rt->state), rt->faults);
     fclose(f);
 }
 

@@ -58,10 +58,13 @@ can-tooltests: $(BIN)/pa10-sim $(BIN)/modicasd $(BIN)/can_load
 TEST_STEPS += can-tooltests
 
 # ---- vcan tests in a VM (DEVELOPERS.md, "vcan tests in a VM") ------------------
-VCAN_BINS := $(BIN)/modicasd $(BIN)/pa10-sim
+# Everything the cases run inside the VM: the host tool too (vcase_host,
+# tests/vcan/lib.sh). run_vm.sh checks the same list before it boots.
+VCAN_BINS      := $(BIN)/modicasd $(BIN)/pa10-sim
+VCAN_TEST_BINS := $(VCAN_BINS) $(BIN)/modicas
 
 .PHONY: vcan-test can-bench
-vcan-test: $(VCAN_BINS)
+vcan-test: $(VCAN_TEST_BINS)
 	@echo "== vcan integration tests (pa10_can + pa10-sim on vcan0, one virtme-ng boot) =="
 	bash tests/vcan/run_vm.sh test $(BUILD)
 

@@ -176,6 +176,8 @@ static int run_sim(modicas_runtime *rt, cpm *parser, const scenario *sc,
     double max_time = opt->max_time > 0 ? opt->max_time : 600.0;
     feeder f = { sc, 0, 0.0, 0, 0, 0.0, 0 };
     double wall0 = now_s();
+    double pace0 = wall0;      /* the paced schedule: cycle pace_c0 due at pace0 */
+    uint64_t pace_c0 = 0;
     int alive = 1;
     while (alive && !stop_requested(opt)) {
         double t = rt->t;
@@ -204,13 +206,22 @@ static int run_sim(modicas_runtime *rt, cpm *parser, const scenario *sc,
             }
         }
         double wait = 0.0;
-        if (opt->pace > 0)
-            wait = wall0 + (double)st->cycles * dt / opt->pace - now_s();
+        if (opt->pace > 0) {
+            wait = pace0 + (double)(st->cycles - pace_c0) * dt / opt->pace - now_s();
+            if (wait < -dt / opt->pace) {
+                /* more than a paced period behind: restart the schedule here
+                 * rather than run the next cycles back to back (header) */
+                pace0 = now_s();
+                pace_c0 = st->cycles;
+                st->pace_resyncs++;
+                wait = 0.0;
+            }
+        }
         if (opt->poll) {
             /* the comm side may sleep on its waitset while we pace */
             opt->poll(opt->poll_user, parser, wait > 0 ? wait : 0.0);
             if (opt->pace > 0)
-                wait = wall0 + (double)st->cycles * dt / opt->pace - now_s();
+                wait = pace0 + (double)(st->cycles - pace_c0) * dt / opt->pace - now_s();
         }
         if (wait > 0) {
             struct timespec ts = { (time_t)wait, (long)((wait - floor(wait)) * 1e9) };

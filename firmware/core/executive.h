@@ -5,7 +5,11 @@
  *   go through the command parser, one runtime_cycle(), the plant steps by
  *   exactly one period, telemetry is recorded. As fast as the CPU allows, or
  *   paced to a multiple of real time (--pace 1.0 = real time). Same inputs,
- *   same telemetry, bit for bit.
+ *   same telemetry, bit for bit. Paced, a cycle that ends more than one
+ *   paced period late (a stalled plant or bus, a host spike) restarts the
+ *   schedule from itself instead of racing to catch up: simulated time never
+ *   runs faster than pace x wall time over any stretch, so wall-clock peers
+ *   (heartbeats, DDS leases, a person watching) see the pace they asked for.
  * --clock realtime: one SCHED_FIFO thread (mlockall, pre-faulted stack,
  *   optional CPU pinning) wakes at absolute deadlines
  *   (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME)); a normal-priority
@@ -40,6 +44,7 @@ typedef struct {
     double late_max, compute_max; /* [s] */
     double wall_time;             /* [s] the run took */
     double sim_time;              /* [s] executive time reached */
+    uint64_t pace_resyncs;        /* sim, paced: schedules restarted after a stall */
 } exec_stats;
 
 typedef struct {

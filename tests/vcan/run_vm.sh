@@ -35,6 +35,20 @@ if ! command -v vng >/dev/null 2>&1; then
   exit 1
 fi
 
+# The programs the cases run, before a 30-50 s boot rather than inside it
+# (mk/can.mk: VCAN_TEST_BINS; bench: VCAN_BINS + CAN_BENCH_TOOLS).
+case "$mode" in
+  test) needed="modicasd pa10-sim modicas" ;;
+  bench) needed="modicasd pa10-sim can_load can_sync_sender" ;;
+esac
+for p in $needed; do
+  if [ ! -x "$build/bin/$p" ]; then
+    echo "run_vm.sh: $build/bin/$p is missing (make all builds it)" >&2
+    echo "FAIL missing $p" > "$out/status"
+    exit 1
+  fi
+done
+
 echo "run_vm.sh: booting $(basename "$kernel") under TCG (KVM off), results in $out"
 t0=$(date +%s)
 timeout "${VCAN_VM_TIMEOUT:-900}" vng --run "$kernel" --disable-kvm --memory 1G --cpus 2 \
