@@ -37,7 +37,7 @@ $(DDS_GEN_OBJ): $(DDS_GEN_C) $(DDS_GEN_H)
 
 $(DDS_GEN_AOBJ): $(DDS_GEN_C) $(DDS_GEN_H)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(SANFLAGS) -I$(DDS_GEN) -c $< -o $@
+	$(CC) $(CFLAGS) $(SANFLAGS) $(SAN_OPT) -I$(DDS_GEN) -c $< -o $@
 
 $(FW_LIB): $(DDS_GEN_OBJ)
 $(BUILD)/lib/libmodicas_fw_asan.a: $(DDS_GEN_AOBJ)
@@ -175,4 +175,5 @@ PROGRAMS    += $(DDS_PROGRAMS)
 all: $(DDS_PROGRAMS)
 bench-run: bench-comm
 TEST_STEPS  += dds-test dds-asan fuzz-test
+TEST_BINS   += $(BIN)/dds_tests_asan $(BIN)/fuzz_proto
 BENCH_STEPS += bench-comm

@@ -51,10 +51,13 @@ done
 
 echo "run_vm.sh: booting $(basename "$kernel") under TCG (KVM off), results in $out"
 t0=$(date +%s)
+# Through a pipe: QEMU opens the VM's console as a file on /proc/self/fd/1
+# and /proc/self/fd/2 and truncates it, which wiped a `make test > log`
+# that redirected to a file. A pipe cannot be truncated.
 timeout "${VCAN_VM_TIMEOUT:-900}" vng --run "$kernel" --disable-kvm --memory 1G --cpus 2 \
   --rwdir="$out" \
-  --exec "VCAN_CASES='${VCAN_CASES:-}' bash $root/tests/vcan/in_vm.sh $mode $root $build $out"
-rc=$?
+  --exec "VCAN_CASES='${VCAN_CASES:-}' bash $root/tests/vcan/in_vm.sh $mode $root $build $out" 2>&1 | cat
+rc=${PIPESTATUS[0]}
 t1=$(date +%s)
 status=$(cat "$out/status" 2>/dev/null || true)
 echo
