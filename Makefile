@@ -104,7 +104,7 @@ test: deps
 	@echo "== building everything the tests run ($(JOBS) jobs) =="
 	@$(MAKE) --no-print-directory -j$(JOBS) all $(BIN)/unit_tests_asan $(TEST_BINS)
 	@$(MAKE) --no-print-directory unit asan tooltests $(TEST_STEPS)
-	@echo "make test: all test suites passed""
+	@echo "make test: all test suites passed"
 
 unit: $(BIN)/unit_tests
 	@echo "== unit tests (sim_hal/models and reference data as oracles) =="

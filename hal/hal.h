@@ -57,14 +57,10 @@ enum hal_status {
 
 /* ---- Robot arm ------------------------------------------------------------ */
 
-/* Per-joint drive status bits. */
+/* Per-joint drive status bits (their meanings: proto/telemetry_bits.def). */
 enum hal_drive_bits {
-    HAL_DRV_SERVO_ON = 1u << 0,     /* the servo loop is active */
-    HAL_DRV_BRAKE_ON = 1u << 1,     /* the brake is applied */
-    HAL_DRV_WATCHDOG = 1u << 2,     /* stopped by the drive's own watchdog (latched) */
-    HAL_DRV_FAULT = 1u << 3,        /* drive fault (latched until clear_fault) */
-    HAL_DRV_TORQUE_SAT = 1u << 4,   /* the torque limit was reached this cycle */
-    HAL_DRV_LIMIT = 1u << 5         /* the joint sits at its mechanical limit */
+#define MODICAS_DRIVE_BIT(name, bit, text) HAL_DRV_##name = 1u << (bit),
+#include "telemetry_bits.def"
 };
 
 typedef struct {

@@ -33,6 +33,16 @@ static int example_packet(const proto_entry *e, uint8_t buf[PROTO_PACKET_MAX])
     return proto_encode_record(e, &r, buf, PROTO_PACKET_MAX);
 }
 
+/* Text in a Markdown table cell: '|' would end the cell. */
+static void md_cell(FILE *out, const char *text)
+{
+    for (const char *c = text; *c; c++) {
+        if (*c == '|')
+            fputc('\\', out);
+        fputc(*c, out);
+    }
+}
+
 static void field_rows(FILE *out, const proto_entry *e)
 {
     size_t off = 0;
@@ -58,8 +68,10 @@ static void field_rows(FILE *out, const proto_entry *e)
             snprintf(offs, sizeof offs, "-");
         else
             snprintf(offs, sizeof offs, "%zu", off);
-        fprintf(out, "| | `%s` | %s | %s | %s | %s | %s |\n", f->name, offs, dim, f->unit[0] ? f->unit : "-",
-                range[0] ? range : "-", f->doc);
+        fprintf(out, "| | `%s` | %s | %s | %s | %s | ", f->name, offs, dim, f->unit[0] ? f->unit : "-",
+                range[0] ? range : "-");
+        md_cell(out, f->doc);
+        fprintf(out, " |\n");
         if (f->wire == PW_STR || f->var)
             var = 1;
         else
@@ -106,6 +118,20 @@ static int doc(FILE *out)
     fprintf(out, "```\n\n### CMD-FAIL codes\n\n| code | name |\n|---|---|\n");
     for (int c = 1; c <= ERR_OUT_OF_RANGE; c++)
         fprintf(out, "| %d | `%s` |\n", c, cmd_error_name((cmd_error)c));
+    fprintf(out, "\n### Bit fields in the telemetry (proto/telemetry_bits.def)\n\n"
+                 "TEL_ROB `faults` (also GET_STATE `faults`), `safety`, `drive_bits` (the OR over the "
+                 "six drives) and `gvf_flags`; a bit not listed is never set.\n\n"
+                 "| field | bit | mask | name | meaning |\n|---|---|---|---|---|\n");
+#define BIT_ROW(field, prefix, name, bit, text)                                             \
+    fprintf(out, "| `%s` | %d | `0x%08x` | `%s%s` | ", field, bit, 1u << (bit), prefix, #name); \
+    md_cell(out, text);                                                                         \
+    fprintf(out, " |\n");
+#define MODICAS_FAULT_BIT(name, bit, text) BIT_ROW("faults", "FAULT_", name, bit, text)
+#define MODICAS_SAFETY_BIT(name, bit, text) BIT_ROW("safety", "SAFETY_", name, bit, text)
+#define MODICAS_DRIVE_BIT(name, bit, text) BIT_ROW("drive_bits", "HAL_DRV_", name, bit, text)
+#define MODICAS_GVF_BIT(name, bit, text) BIT_ROW("gvf_flags", "GVF_I_", name, bit, text)
+#include "telemetry_bits.def"
+#undef BIT_ROW
     fprintf(out, "\n### Example packets (the golden vectors, tests/golden/protocol.golden)\n\n");
     fprintf(out, "Example values: element j of field k is (k + 1) + (j + 1) / 8 for f64 fields, a small "
                  "in-range integer otherwise, \"example\" for strings. Bytes in hex, in wire order.\n\n```\n");

@@ -56,18 +56,10 @@
 extern "C" {
 #endif
 
+/* The bits and their meanings: proto/telemetry_bits.def. */
 enum safety_flags {
-    SAFETY_NONFINITE = 1u << 0,      /* fault: command NaN/Inf, replaced by 0 */
-    SAFETY_POS_LIMIT = 1u << 1,      /* limit: a joint braked at its position limit */
-    SAFETY_VEL_CLAMP = 1u << 2,      /* limit: joint speed scaled down (direction kept) */
-    SAFETY_ACC_CLAMP = 1u << 3,      /* limit: change per cycle clipped to qdd_max dt */
-    SAFETY_JERK_CLAMP = 1u << 4,     /* limit: change of acceleration clipped */
-    SAFETY_TCP_SPEED = 1u << 5,      /* limit: TCP speed scaled down */
-    SAFETY_MEAS_NONFINITE = 1u << 6, /* fault: measured q or qd NaN/Inf */
-    SAFETY_MEAS_POS = 1u << 7,       /* fault: measured q beyond [q_min, q_max] + meas_pos_tol */
-    SAFETY_MEAS_VEL = 1u << 8,       /* fault: measured |qd| > meas_vel_factor qd_max */
-    SAFETY_TRACKING = 1u << 9        /* fault: |qd_meas - qd_cmd_prev| > track_err_max
-                                        for track_err_time (drive not following) */
+#define MODICAS_SAFETY_BIT(name, bit, text) SAFETY_##name = 1u << (bit),
+#include "telemetry_bits.def"
 };
 
 #define SAFETY_FAULT_MASK                                                          \

@@ -86,11 +86,8 @@ static uint8_t brake_mask(const modicas_runtime *rt)
 const char *runtime_fault_string(uint32_t faults, char *buf, size_t len)
 {
     static const flag_name names[] = {
-        { FAULT_DRIVE, "DRIVE" }, { FAULT_DRIVE_WATCHDOG, "DRIVE_WATCHDOG" },
-        { FAULT_HAL_READ, "HAL_READ" }, { FAULT_HAL_WRITE, "HAL_WRITE" },
-        { FAULT_SAFETY, "SAFETY" }, { FAULT_FTS, "FTS" }, { FAULT_NAV, "NAV" },
-        { FAULT_OVERRUN, "OVERRUN" }, { FAULT_HOST_LOST, "HOST_LOST" },
-        { FAULT_TASK, "TASK" }, { FAULT_FATAL, "FATAL" },
+#define MODICAS_FAULT_BIT(name, bit, text) { FAULT_##name, #name },
+#include "telemetry_bits.def"
     };
     return flag_names_str(faults, names, sizeof(names) / sizeof(names[0]), buf, len);
 }

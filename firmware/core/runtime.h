@@ -58,20 +58,12 @@
 extern "C" {
 #endif
 
-/* Latched fault causes (telemetry `faults`, GET state). */
+/* Latched fault causes (telemetry `faults`, GET state): the bits and their
+ * meanings are in proto/telemetry_bits.def. */
 enum runtime_fault {
     FAULT_NONE = 0,
-    FAULT_DRIVE = 1u << 0,          /* a drive reports a fault */
-    FAULT_DRIVE_WATCHDOG = 1u << 1, /* a drive stopped by its own watchdog */
-    FAULT_HAL_READ = 1u << 2,       /* the robot could not be read */
-    FAULT_HAL_WRITE = 1u << 3,      /* set points could not be written */
-    FAULT_SAFETY = 1u << 4,         /* the safety layer found a fault (see safety flags) */
-    FAULT_FTS = 1u << 5,            /* force/torque sensor stale, saturated, NaN */
-    FAULT_NAV = 1u << 6,            /* navigation lost */
-    FAULT_OVERRUN = 1u << 7,        /* the cycle overran its period repeatedly */
-    FAULT_HOST_LOST = 1u << 8,      /* the commanding host disappeared */
-    FAULT_TASK = 1u << 9,           /* a task loop ended by error */
-    FAULT_FATAL = 1u << 31          /* unrecoverable: the runtime goes to EXIT */
+#define MODICAS_FAULT_BIT(name, bit, text) FAULT_##name = 1u << (bit),
+#include "telemetry_bits.def"
 };
 
 /* Task loops under the task manager. */

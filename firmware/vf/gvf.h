@@ -135,16 +135,11 @@ void gvf_params_default(gvf_params *gp);
 /* CTL_OK or CTL_E_INVAL + why. */
 int gvf_params_check(const gvf_params *gp, char *why, size_t why_len);
 
-/* Per-cycle diagnostics (telemetry, experiments). */
+/* Per-cycle diagnostics (telemetry, experiments); the bits and their
+ * meanings: proto/telemetry_bits.def. */
 enum gvf_info_flags {
-    GVF_I_HOLD = 1u << 0,        /* switches released: qd = 0 */
-    GVF_I_OVERLOAD = 1u << 1,    /* wrench above the limit: qd = 0, latched */
-    GVF_I_SPEED = 1u << 2,       /* the TCP speed limit scaled the twist */
-    GVF_I_BOUND_POS = 1u << 3,   /* a position boundary shaped the twist */
-    GVF_I_BOUND_ORI = 1u << 4,   /* an orientation boundary shaped it */
-    GVF_I_BLEND = 1u << 5,       /* the switch blend limited it */
-    GVF_I_CURVED = 1u << 6,      /* the curved-wall correction acted */
-    GVF_I_DEADBAND = 1u << 7     /* the wrench was inside the dead band */
+#define MODICAS_GVF_BIT(name, bit, text) GVF_I_##name = 1u << (bit),
+#include "telemetry_bits.def"
 };
 
 typedef struct {

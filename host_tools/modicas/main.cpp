@@ -85,21 +85,30 @@ const char *result_name(int rc) {
   }
 }
 
-// The names of runtime_fault bits (runtime.h); the same as runtime_fault_string().
-std::vector<std::string> fault_names(uint32_t f) {
-  static const struct { uint32_t bit; const char *name; } names[] = {
-      {FAULT_DRIVE, "DRIVE"},       {FAULT_DRIVE_WATCHDOG, "DRIVE_WATCHDOG"},
-      {FAULT_HAL_READ, "HAL_READ"}, {FAULT_HAL_WRITE, "HAL_WRITE"},
-      {FAULT_SAFETY, "SAFETY"},     {FAULT_FTS, "FTS"},
-      {FAULT_NAV, "NAV"},           {FAULT_OVERRUN, "OVERRUN"},
-      {FAULT_HOST_LOST, "HOST_LOST"}, {FAULT_TASK, "TASK"},
-      {FAULT_FATAL, "FATAL"},
-  };
+// The names of the telemetry bit sets (proto/telemetry_bits.def; for the
+// faults the same as runtime_fault_string()).
+struct BitName {
+  uint32_t bit;
+  const char *name;
+};
+const BitName kFaultBits[] = {
+#define MODICAS_FAULT_BIT(name, bit, text) {1u << (bit), #name},
+#include "telemetry_bits.def"
+};
+const BitName kSafetyBits[] = {
+#define MODICAS_SAFETY_BIT(name, bit, text) {1u << (bit), #name},
+#include "telemetry_bits.def"
+};
+
+template <size_t N>
+std::vector<std::string> bit_names(const BitName (&names)[N], uint32_t v) {
   std::vector<std::string> out;
   for (const auto &n : names)
-    if (f & n.bit) out.push_back(n.name);
+    if (v & n.bit) out.push_back(n.name);
   return out;
 }
+
+std::vector<std::string> fault_names(uint32_t f) { return bit_names(kFaultBits, f); }
 
 std::string join(const std::vector<std::string> &v, const char *sep) {
   std::string s;
@@ -411,6 +420,8 @@ Line status_line(const modicas_tel &rob, const modicas_tel *fts) {
   auto st = get(rob, "state", 1)[0], sub = get(rob, "substate", 1)[0];
   auto q = get(rob, "q", 6), p = get(rob, "tcp_p", 3), quat = get(rob, "tcp_q", 4);
   uint32_t faults = static_cast<uint32_t>(get(rob, "faults", 1)[0]);
+  double safety_v = get(rob, "safety", 1)[0];
+  uint32_t safety = std::isfinite(safety_v) ? static_cast<uint32_t>(safety_v) : 0u;
   // rpy from the quaternion (w x y z), R = Rz Ry Rx
   double w = quat[0], x = quat[1], y = quat[2], z = quat[3];
   double roll = std::atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y));
@@ -435,14 +446,16 @@ Line status_line(const modicas_tel &rob, const modicas_tel *fts) {
              {"rpy_deg", rpy},
              {"f_n", f},
              {"m_nm", m},
-             {"faults", fault_names(faults)}};
-  char buf[512];
+             {"faults", fault_names(faults)},
+             {"safety", bit_names(kSafetyBits, safety)}};
+  char buf[640];
   std::snprintf(buf, sizeof buf,
                 "%-13s %-5s q[deg] %7.2f %7.2f %7.2f %7.2f %7.2f %7.2f  tcp[mm] %7.1f %7.1f %7.1f "
                 "rpy[deg] %6.1f %6.1f %6.1f  F[N] %6.2f %6.2f %6.2f  M[Nm] %5.2f %5.2f %5.2f  faults %s",
                 sname, subname, qd[0], qd[1], qd[2], qd[3], qd[4], qd[5], pmm[0], pmm[1], pmm[2], rpy[0],
                 rpy[1], rpy[2], f[0], f[1], f[2], m[0], m[1], m[2], join(fault_names(faults), "|").c_str());
   l.text = buf;
+  if (safety) l.text += "  safety " + join(bit_names(kSafetyBits, safety), "|");
   return l;
 }
 

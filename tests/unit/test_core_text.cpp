@@ -11,8 +11,16 @@
 extern "C" {
 #include "core/flagnames.h"
 #include "core/numlist.h"
+#include "control/safety.h"
 #include "core/runtime.h"
+#include "hal.h"
+#include "vf/gvf.h"
 }
+
+#include <set>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace {
 
@@ -61,6 +69,56 @@ TEST(CoreText, RuntimeFaultString) {
   char buf[128];
   EXPECT_STREQ(runtime_fault_string(FAULT_DRIVE | FAULT_FATAL, buf, sizeof buf), "DRIVE|FATAL");
   EXPECT_STREQ(runtime_fault_string(0, buf, sizeof buf), "none");
+}
+
+// proto/telemetry_bits.def is the one description of the telemetry bit sets.
+// The values are on the wire (recorded telemetry, host scripts): these are
+// the values of the protocol's first release, written out here on purpose.
+TEST(CoreText, TelemetryBitsKeepTheirWireValues) {
+  EXPECT_EQ(FAULT_DRIVE, 1u << 0);
+  EXPECT_EQ(FAULT_HOST_LOST, 1u << 8);
+  EXPECT_EQ(FAULT_TASK, 1u << 9);
+  EXPECT_EQ(static_cast<uint32_t>(FAULT_FATAL), 1u << 31);
+  EXPECT_EQ(SAFETY_NONFINITE, 1u << 0);
+  EXPECT_EQ(SAFETY_TCP_SPEED, 1u << 5);
+  EXPECT_EQ(SAFETY_TRACKING, 1u << 9);
+  EXPECT_EQ(SAFETY_FAULT_MASK, 0x3c1u);
+  EXPECT_EQ(HAL_DRV_SERVO_ON, 1u << 0);
+  EXPECT_EQ(HAL_DRV_LIMIT, 1u << 5);
+  EXPECT_EQ(GVF_I_HOLD, 1u << 0);
+  EXPECT_EQ(GVF_I_DEADBAND, 1u << 7);
+}
+
+TEST(CoreText, TelemetryBitsAreDistinctAndNamed) {
+  // within each set: no bit twice, no name twice, every meaning written
+  std::vector<std::vector<std::pair<int, std::string>>> sets(4);
+#define MODICAS_FAULT_BIT(name, bit, text) sets[0].push_back({bit, std::string(#name) + "|" + text});
+#define MODICAS_SAFETY_BIT(name, bit, text) sets[1].push_back({bit, std::string(#name) + "|" + text});
+#define MODICAS_DRIVE_BIT(name, bit, text) sets[2].push_back({bit, std::string(#name) + "|" + text});
+#define MODICAS_GVF_BIT(name, bit, text) sets[3].push_back({bit, std::string(#name) + "|" + text});
+#include "telemetry_bits.def"
+  for (const auto &set : sets) {
+    ASSERT_FALSE(set.empty());
+    std::set<int> bits;
+    std::set<std::string> names;
+    for (const auto &b : set) {
+      EXPECT_GE(b.first, 0);
+      EXPECT_LE(b.first, 31);
+      EXPECT_TRUE(bits.insert(b.first).second) << "bit " << b.first << " twice";
+      const std::string name = b.second.substr(0, b.second.find('|'));
+      EXPECT_TRUE(names.insert(name).second) << name << " twice";
+      EXPECT_GT(b.second.size(), name.size() + 5) << name << ": no meaning";
+    }
+  }
+  // every fault bit has its name in runtime_fault_string, in bit order
+  char buf[256];
+  uint32_t all = 0;
+  std::string want;
+  for (const auto &b : sets[0]) {
+    all |= 1u << b.first;
+    want += (want.empty() ? "" : "|") + b.second.substr(0, b.second.find('|'));
+  }
+  EXPECT_STREQ(runtime_fault_string(all, buf, sizeof buf), want.c_str());
 }
 
 }  // namespace
