@@ -130,7 +130,7 @@ bench-run: $(BIN)/bench_kin $(BIN)/bench_runtime $(BIN)/bench_gvf $(BENCH_STEPS)
 	$(BIN)/bench_gvf --out $(BUILD)/bench/gvf.json
 
 demo: deps
-	@$(MAKE) --no-print-directory all
+	@$(MAKE) --no-print-directory -j$(JOBS) all
 	@bash scripts/demo.sh $(BUILD)
 
 clean:
