@@ -11,9 +11,14 @@
  * The force/torque sensor reports the hand's wrench (HAL_HAND_WRENCH only)
  * with the sign convention of both simulated sensors (docs/fts.md): raw =
  * the wrench the tool side applies to the sensor, in the sensor frame, the
- * moment about the sensor origin, [N, N m] (calibration identity). The tool
- * is weightless here, so raw is the hand's wrench moved from the TCP to the
- * sensor. The geometry is the MuJoCo model's default tool: sensor origin
+ * moment about the sensor origin, [N, N m] (calibration identity): the
+ * static weight of the tool (hal_options tool_mass at tool_com, flange frame;
+ * g = 9.81 m/s^2 down the base z, as in the MuJoCo model; no inertial terms:
+ * this arm has no dynamics) plus the hand's wrench moved from the TCP to the
+ * sensor. So the controller's gravity compensation sees the tool it is
+ * configured for, as on the plant (before, the ideal tool was weightless and
+ * a configured tool mass turned into a phantom push whenever the flange
+ * turned away from the pose of the tare). The geometry is the MuJoCo model's default tool: sensor origin
  * 30 mm, TCP 100 mm along the flange z, axes parallel to the flange (the
  * defaults of [fts] sensor_mm and [tool] tcp_mm), so that guidance can be
  * tested without physics and both instances read alike. The enabling
@@ -48,6 +53,8 @@ typedef struct {
     int inject_lost_writes;     /* writes still to lose */
     int inject_fault_joint;     /* -1: none */
     pa10_kin_params kin;
+    double tool_mass;           /* [kg] */
+    double tool_com[3];         /* [m] flange frame */
 } ideal_data;
 
 static ideal_data ideal_state;
@@ -61,6 +68,13 @@ static int ideal_open(hal_instance *inst, const hal_options *opt)
             return HAL_EINVAL;
         d->q[i] = opt->q0[i];
     }
+    if (!(opt->tool_mass >= 0.0) || !isfinite(opt->tool_mass))
+        return HAL_EINVAL;
+    for (int i = 0; i < 3; i++)
+        if (!isfinite(opt->tool_com[i]))
+            return HAL_EINVAL;
+    d->tool_mass = opt->tool_mass;
+    memcpy(d->tool_com, opt->tool_com, sizeof(d->tool_com));
     pa10_kin_params_default(&d->kin);
     d->inject_fault_joint = -1;
     return HAL_OK;
@@ -157,14 +171,27 @@ static int ideal_fts_read(hal_instance *inst, hal_fts_sample *s)
     s->seq = d->fts_seq;
     s->stamp_ns = (uint64_t)llround(d->t * 1e9);
     s->switches = d->hand.switch_pressed;
+    pa10_fk fk;
+    if (pa10_fk_compute(&d->kin, d->q, &fk) != KIN_OK)
+        return HAL_EIO;
+    const kin_mat3 *R = &fk.base_T_ee.R;
+    if (d->tool_mass > 0.0) {
+        /* the tool's weight m g (base -z) at its centre of mass, in the
+         * sensor (= flange) axes; moment about the sensor origin */
+        const kin_vec3 w = { { 0.0, 0.0, -d->tool_mass * 9.81 } };
+        const kin_vec3 c = { { d->tool_com[0], d->tool_com[1], d->tool_com[2] - ideal_sensor_z } };
+        kin_vec3 fw, mw;
+        kin_m3_mul_tv(R, &w, &fw);
+        kin_v3_cross(&c, &fw, &mw);
+        for (int i = 0; i < 3; i++) {
+            s->raw[i] = fw.v[i];
+            s->raw[i + 3] = mw.v[i];
+        }
+    }
     if (d->hand.mode == HAL_HAND_WRENCH) {
         /* the base-frame hand wrench at the TCP, seen by the sensor: the
          * moment about the sensor origin (T + r x F, r from the sensor to
          * the TCP), both rotated into the sensor (= flange) axes */
-        pa10_fk fk;
-        if (pa10_fk_compute(&d->kin, d->q, &fk) != KIN_OK)
-            return HAL_EIO;
-        const kin_mat3 *R = &fk.base_T_ee.R;
         kin_vec3 f = { { d->hand.wrench[0], d->hand.wrench[1], d->hand.wrench[2] } };
         kin_vec3 m = { { d->hand.wrench[3], d->hand.wrench[4], d->hand.wrench[5] } };
         kin_vec3 z = { { R->m[0][2], R->m[1][2], R->m[2][2] } }, r, rxf, ms, fl, ml;
@@ -174,8 +201,8 @@ static int ideal_fts_read(hal_instance *inst, hal_fts_sample *s)
         kin_m3_mul_tv(R, &f, &fl);
         kin_m3_mul_tv(R, &ms, &ml);
         for (int i = 0; i < 3; i++) {
-            s->raw[i] = fl.v[i];
-            s->raw[i + 3] = ml.v[i];
+            s->raw[i] += fl.v[i];
+            s->raw[i + 3] += ml.v[i];
         }
     }
     if (d->inject_fts_nan) {

@@ -182,16 +182,15 @@ TEST(FtsChain, GravityCompensationAndTheHandsWrenchAt500RandomOrientations) {
   EXPECT_LT(e_tcp, 1e-12);
 }
 
-// The same hand wrench on both instances gives the same outputs (ideal:
-// weightless tool; plant: its tool compensated).
+// The same hand wrench on both instances gives the same outputs (both carry
+// the same tool, and the same compensation takes it out).
 TEST(FtsChain, BothInstancesReadTheHandAlike) {
   const Vec6 q0 = modicas_test::deg({0, 30, 90, 20, 60, 45});
   const Vec6 w = {8, -5, 12, 0.4, 0.3, -0.5};
   V6 out[2];
   const char *names[2] = {"ideal", "mujoco"};
   for (int k = 0; k < 2; k++) {
-    Rig r(hal_find(names[k]), toolOptions(q0),
-          exactParams(k == 0 ? 0.0 : kToolMass, kToolCom));
+    Rig r(hal_find(names[k]), toolOptions(q0), exactParams(kToolMass, kToolCom));
     ASSERT_EQ(r.rc(), HAL_OK);
     r.setHand(handWrench(w));
     r.cycles(hwCommand(false, false), 150, false);
@@ -200,6 +199,42 @@ TEST(FtsChain, BothInstancesReadTheHandAlike) {
     EXPECT_LT((out[k] - v6(r.trueWrench().data())).cwiseAbs().maxCoeff(), 2e-6) << names[k];
   }
   EXPECT_LT((out[0] - out[1]).cwiseAbs().maxCoeff(), 2e-6);
+}
+
+// The ideal sensor carries the tool's weight as the plant's does: at rest,
+// with the brakes holding the arm, its raw values equal MuJoCo's sensor (the
+// oracle: MuJoCo's own dynamics, sensor site and tool body) at 20 random
+// poses (0.2 s on the brakes first). Before, the ideal tool was weightless while the runtime's default
+// configuration compensated a 0.15 kg tool: a phantom push of up to 2.9 N
+// whenever the flange turned away from the pose of the tare.
+TEST(FtsChain, IdealSensorCarriesTheToolsWeightAsThePlantDoes) {
+  std::mt19937_64 rng(0x1DEA1);
+  const double lo[6] = {-167, -81, -127, -180, -155, -180}, hi[6] = {167, 81, 127, 180, 155, 180};
+  double e_f = 0, e_t = 0, f_min = 1e9;
+  for (int n = 0; n < 20; n++) {
+    Vec6 q0;
+    for (int i = 0; i < 6; i++) q0[i] = std::uniform_real_distribution<double>(lo[i], hi[i])(rng) * modicas_test::kDeg;
+    V6 raw[2];
+    const char *names[2] = {"ideal", "mujoco"};
+    for (int k = 0; k < 2; k++) {
+      Rig r(hal_find(names[k]), toolOptions(q0), exactParams(kToolMass, kToolCom));
+      ASSERT_EQ(r.rc(), HAL_OK) << names[k];
+      r.cycles(hwCommand(false, false), 200, false);  // brakes on: the arm stands
+      hal_fts_sample fs;
+      ASSERT_EQ(hal_fts_read(r.inst(), &fs), HAL_OK) << names[k];
+      raw[k] = v6(fs.raw);
+    }
+    e_f = std::max(e_f, maxAbs(raw[0] - raw[1], 0, 3));
+    e_t = std::max(e_t, maxAbs(raw[0] - raw[1], 3, 3));
+    f_min = std::min(f_min, raw[0].head<3>().norm());
+  }
+  std::printf("[ FtsChain ] ideal vs MuJoCo sensor at rest, 20 poses, 0.6 kg tool: |dF| %.2e N, |dT| %.2e N m\n",
+              e_f, e_t);
+  EXPECT_NEAR(f_min, kToolMass * 9.81, 1e-9) << "the weight's magnitude in every pose";
+  // what is left is the plant's settling on its brakes (2.5e-6 N after 0.2 s);
+  // a sensor offset or centre of mass wrong by 1 mm would show 6e-3 N m
+  EXPECT_LT(e_f, 1e-5);
+  EXPECT_LT(e_t, 1e-6);
 }
 
 // ---------------------------------------------------------------------------
@@ -477,7 +512,7 @@ TEST(FtsChain, ParametersAreChecked) {
 // Through the runtime (ideal HAL): the telemetry's wrench is HPL-FTS's
 // wrench_tcp, a sensor fault names its cause, a tool given by SET reaches
 // the compensation.
-// The ideal sensor is weightless: its configuration has no tool mass.
+// Without a tool mass the reading is the hand alone.
 TEST(FtsRuntime, TelemetryCarriesTheHandWrenchAndAFaultNamesItsCause) {
   using namespace modicas_test;
   RunResult r = runScenario("ideal",
@@ -499,4 +534,27 @@ TEST(FtsRuntime, TelemetryCarriesTheHandWrenchAndAFaultNamesItsCause) {
   EXPECT_NE(r.faults & FAULT_FTS, 0u);
   EXPECT_NE(r.fault_reason.find("force/torque sensor: value not finite (raw channel 0)"), std::string::npos)
       << r.fault_reason;
+}
+
+// The runtime's default configuration (a 0.15 kg tool) on the ideal HAL: with
+// no hand on the handle the wrench stays zero while PTP turns the flange
+// over (W2 60 -> -30 deg, W3 0 -> 90 deg). Before the ideal sensor carried
+// the tool's weight, the tare at START took the modelled weight as a bias
+// and the reading after the turn was a phantom push of 1.47 N.
+TEST(FtsRuntime, NoPhantomPushOnTheIdealHalWhenTheFlangeTurns) {
+  using namespace modicas_test;
+  RunResult r = runScenario("ideal",
+                            "@0 INIT\n@1 START\n@2 UNLOCK\n"
+                            "t=0.5 PTP 0 30 90 0 -30 90 wait\n"
+                            "done+0.2 EXIT\n");
+  ASSERT_EQ(r.error, "");
+  ASSERT_EQ(r.final_state, SYS_EXIT);
+  ASSERT_GT(r.tel.size(), 1000u);
+  const telemetry_sample &end = r.tel.back();
+  EXPECT_NEAR(end.q[4], -30 * kDeg, 1e-4) << "the flange turned";
+  double wmax = 0;
+  for (const auto &s : r.tel)
+    for (int i = 0; i < 6; i++) wmax = std::max(wmax, std::fabs(s.wrench[i]));
+  std::printf("[ FtsRuntime ] ideal HAL, 0.15 kg tool, PTP turning the flange: largest |wrench| %.2e\n", wmax);
+  EXPECT_LT(wmax, 1e-9);
 }
