@@ -8,20 +8,20 @@
  * brake released, and the drive watchdog stops and brakes after
  * HAL_WATCHDOG_CYCLES control periods without a command.
  *
- * The force/torque sensor reports the hand's wrench (HAL_HAND_WRENCH only)
- * with the sign convention of both simulated sensors (docs/fts.md): raw =
- * the wrench the tool side applies to the sensor, in the sensor frame, the
- * moment about the sensor origin, [N, N m] (calibration identity): the
- * static weight of the tool (hal_options tool_mass at tool_com, flange frame;
- * g = 9.81 m/s^2 down the base z, as in the MuJoCo model; no inertial terms:
- * this arm has no dynamics) plus the hand's wrench moved from the TCP to the
- * sensor. So the controller's gravity compensation sees the tool it is
- * configured for, as on the plant (before, the ideal tool was weightless and
- * a configured tool mass turned into a phantom push whenever the flange
- * turned away from the pose of the tare). The geometry is the MuJoCo model's default tool: sensor origin
- * 30 mm, TCP 100 mm along the flange z, axes parallel to the flange (the
- * defaults of [fts] sensor_mm and [tool] tcp_mm), so that guidance can be
- * tested without physics and both instances read alike. The enabling
+ * The force/torque sensor reports, with the sign convention of both
+ * simulated sensors (docs/fts.md), raw = the wrench the tool side applies
+ * to the sensor, in the sensor frame, the moment about the sensor origin,
+ * [N, N m] (calibration identity): the static weight of the tool
+ * (hal_options tool_mass at tool_com, flange frame; g = 9.81 m/s^2 down the
+ * base z, as in the MuJoCo model; no inertial terms: this arm has no
+ * dynamics) plus the hand's wrench (HAL_HAND_WRENCH) moved from the TCP to
+ * the sensor. So the controller's gravity compensation sees the tool it is
+ * configured for, as on the plant (a weightless ideal tool turned the
+ * configured mass into a phantom push whenever the flange turned away from
+ * the pose of the tare). The geometry is the MuJoCo model's default tool:
+ * sensor origin 30 mm, TCP 100 mm along the flange z, axes parallel to the
+ * flange (the defaults of [fts] sensor_mm and [tool] tcp_mm), so that
+ * guidance can be tested without physics and both instances read alike. The enabling
  * switches come with every sample (hal_hand.switch_pressed). There is no
  * navigation system: nav_read is not supported (the selector warns).
  *
