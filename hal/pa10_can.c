@@ -567,6 +567,10 @@ static int pa10_clear_fault(hal_instance *inst)
     for (int j = 0; j < CANP_NUM_DRIVES; j++)
         if (!healthy(d, &d->drive[j], now))
             return HAL_EIO;
+    /* an FT sensor that faulted must be back too: otherwise the RESET would
+     * be taken and the fault come again with the next START */
+    if (d->fts.latch.cause != CANF_NONE && !healthy(d, &d->fts, now))
+        return HAL_EIO;
     for (int j = 0; j < CANP_NUM_DRIVES; j++) {
         node_link *l = &d->drive[j];
         l->latch.cause = CANF_NONE;
@@ -574,8 +578,7 @@ static int pa10_clear_fault(hal_instance *inst)
         if (cia402_from_statusword(l->fb.statusword) == CIA402_FAULT)
             l->reset_pending = 1;
     }
-    if (healthy(d, &d->fts, now))
-        d->fts.latch.cause = CANF_NONE;
+    d->fts.latch.cause = CANF_NONE;
     d->bus_latch.cause = CANF_NONE;
     return HAL_OK;
 }

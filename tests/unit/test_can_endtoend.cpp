@@ -485,6 +485,17 @@ TEST(CanFaults, SilentFtSensorIsAnFtsFaultWithARamp) {
   EXPECT_EQ(c.r.rc, 0) << c.r.fault_reason;
 }
 
+// RESET while the FT sensor is still silent is refused, as for a drive;
+// taken, the fault would come back with the next START (it did before).
+TEST(CanFaults, ResetWaitsForASilentFtSensorToTalkAgain) {
+  CanRun c = runCan(kRecoverLate, {"at 1.0 silent fts 0.8"});
+  EXPECT_GE(detectionCycles(c.r, FAULT_FTS, 1.0), 1);
+  EXPECT_TRUE(ackAt(c.r, CMD_RESET, ACK_CMD_FAIL, 1.5));
+  EXPECT_TRUE(ackAt(c.r, CMD_RESET, ACK_CMD_DONE, 2.2));
+  EXPECT_EQ(c.r.rc, 0) << c.r.fault_reason;
+  EXPECT_LT(finalDev(c.r, kHome), 0.01);
+}
+
 TEST(CanFaults, WrongIdentityFailsTheStartUpNamingTheDrive) {
   CanRun c = runCan("@1 EXIT\n", {"identity W3"});
   const std::string &err = c.err;

@@ -58,7 +58,7 @@ vcase fault_busoff "--lockstep --inject 'at 0.3 bus-off 2.0'" "" long.scn \
 vcase fault_passive "--lockstep --inject 'at 0.3 error-passive 0.6'" "" recover_late.scn \
   "--exit 0 --fault HAL_WRITE --inject-t 0.3 --within 0.004 --reaction ramp --reset-fails-at 0.75 \
    --reset-ok-at 1.0 --final-q $HOME_Q --tol 0.01 --log 'bus: error-passive'"
-vcase fault_fts_silent "--lockstep --inject 'at 0.3 silent fts 0.2'" "" recover.scn \
+vcase fault_fts_silent "--lockstep --inject 'at 0.3 silent fts 0.2'" "--pace 1" recover.scn \
   "--exit 0 --fault FTS --inject-t 0.3 --within 0.012 --reaction ramp --reset-ok-at 0.7 \
    --final-q $HOME_Q --tol 0.01"
 vcase fault_identity "--lockstep --inject 'identity W3'" "" ptp.scn \
