@@ -171,8 +171,10 @@ static int ideal_fts_read(hal_instance *inst, hal_fts_sample *s)
     s->seq = d->fts_seq;
     s->stamp_ns = (uint64_t)llround(d->t * 1e9);
     s->switches = d->hand.switch_pressed;
+    /* the flange's orientation, only when a weight or a hand needs it */
+    const int hand = d->hand.mode == HAL_HAND_WRENCH;
     pa10_fk fk;
-    if (pa10_fk_compute(&d->kin, d->q, &fk) != KIN_OK)
+    if ((d->tool_mass > 0.0 || hand) && pa10_fk_compute(&d->kin, d->q, &fk) != KIN_OK)
         return HAL_EIO;
     const kin_mat3 *R = &fk.base_T_ee.R;
     if (d->tool_mass > 0.0) {
@@ -188,7 +190,7 @@ static int ideal_fts_read(hal_instance *inst, hal_fts_sample *s)
             s->raw[i + 3] = mw.v[i];
         }
     }
-    if (d->hand.mode == HAL_HAND_WRENCH) {
+    if (hand) {
         /* the base-frame hand wrench at the TCP, seen by the sensor: the
          * moment about the sensor origin (T + r x F, r from the sensor to
          * the TCP), both rotated into the sensor (= flange) axes */

@@ -4,10 +4,10 @@
 #include "cpm.h"
 
 #include <math.h>
-
-#include "kin/kin_math.h"
 #include <stdio.h>
 #include <string.h>
+
+#include "kin/kin_math.h"
 
 #include "control/cvel.h"
 #include "control/jvel.h"
@@ -58,7 +58,6 @@ static cmd_error from_ctl(int rc)
     default: return ERR_BAD_ARGUMENT;
     }
 }
-
 
 cmd_error cpm_handle(cpm *c, const command *cmd, ack *fail)
 {

@@ -6,10 +6,10 @@
 #include "control/ctl_params.h"
 
 #include <math.h>
-
-#include "kin/kin_math.h"
 #include <stdarg.h>
 #include <stdio.h>
+
+#include "kin/kin_math.h"
 
 #include "hal.h"
 
@@ -151,7 +151,6 @@ void ctl_params_default(ctl_params *p)
     p->track_err_max = 0.2;
     p->track_err_time = 0.1;
 }
-
 
 int ctl_params_check(const ctl_params *p, char *why, size_t why_len)
 {

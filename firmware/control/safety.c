@@ -6,10 +6,10 @@
 #include "control/safety.h"
 
 #include <math.h>
-
-#include "kin/kin_math.h"
 #include <stdio.h>
 #include <string.h>
+
+#include "kin/kin_math.h"
 
 void safety_init(safety_state *s, const double qd_start[CTL_NJ])
 {

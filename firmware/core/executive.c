@@ -169,6 +169,13 @@ static void drain(modicas_runtime *rt, feeder *f, const exec_options *opt)
 
 /* ---- --clock sim ----------------------------------------------------------------- */
 
+/* Seconds until cycle n of a paced schedule that started at wall time t0
+ * with period h (negative: late). */
+static double pace_wait(double t0, uint64_t n, double h)
+{
+    return t0 + (double)n * h - now_s();
+}
+
 static int run_sim(modicas_runtime *rt, cpm *parser, const scenario *sc,
                    const exec_options *opt, exec_stats *st)
 {
@@ -207,7 +214,7 @@ static int run_sim(modicas_runtime *rt, cpm *parser, const scenario *sc,
         }
         double wait = 0.0;
         if (opt->pace > 0) {
-            wait = pace0 + (double)(st->cycles - pace_c0) * dt / opt->pace - now_s();
+            wait = pace_wait(pace0, st->cycles - pace_c0, dt / opt->pace);
             if (wait < -dt / opt->pace) {
                 /* more than a paced period behind: restart the schedule here
                  * rather than run the next cycles back to back (header) */
@@ -221,7 +228,7 @@ static int run_sim(modicas_runtime *rt, cpm *parser, const scenario *sc,
             /* the comm side may sleep on its waitset while we pace */
             opt->poll(opt->poll_user, parser, wait > 0 ? wait : 0.0);
             if (opt->pace > 0)
-                wait = pace0 + (double)(st->cycles - pace_c0) * dt / opt->pace - now_s();
+                wait = pace_wait(pace0, st->cycles - pace_c0, dt / opt->pace);
         }
         if (wait > 0) {
             struct timespec ts = { (time_t)wait, (long)((wait - floor(wait)) * 1e9) };

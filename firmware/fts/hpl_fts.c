@@ -4,10 +4,10 @@
 #include "hpl_fts.h"
 
 #include <math.h>
-
-#include "kin/kin_math.h"
 #include <stdio.h>
 #include <string.h>
+
+#include "kin/kin_math.h"
 
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
@@ -38,7 +38,6 @@ void hpl_fts_params_default(hpl_fts_params *p, double period)
     p->range_t = 50.0;
     p->stale_s = 0.005;
 }
-
 
 /* 1 if R is a rotation (orthonormal to 1e-6, det +1). */
 static int is_rotation(const kin_mat3 *R)
@@ -79,14 +78,16 @@ int hpl_fts_params_check(const hpl_fts_params *p, char *why, size_t len)
     if (fts_lowpass_design(&d, p->filter_order, p->cutoff_hz, 1.0 / p->period) != FTS_FILTER_OK)
         BAD("low-pass: order %d outside 1..4 or cut-off %g Hz not in [0, %g) Hz", p->filter_order,
             p->cutoff_hz, 0.45 / p->period);
-    if (!kin_nonneg(p->tare_s) || !kin_nonneg(p->bias_tau_s) || !kin_positive(p->bias_gate_f) || !kin_positive(p->bias_gate_t))
+    if (!kin_nonneg(p->tare_s) || !kin_nonneg(p->bias_tau_s) || !kin_positive(p->bias_gate_f) ||
+        !kin_positive(p->bias_gate_t))
         BAD("tare_s, bias_tau_s must be >= 0, the bias gates > 0");
     /* the tracker's gain period / tau must stay a small fraction */
     if (p->bias_tau_s > 0.0 && p->bias_tau_s < 10.0 * p->period)
         BAD("bias_tau_s must be 0 or at least 10 loop periods");
     if (!kin_nonneg(p->still_v) || !kin_nonneg(p->still_w))
         BAD("still thresholds must be >= 0");
-    if (!kin_positive(p->overload_f) || !kin_positive(p->overload_t) || !kin_positive(p->range_f) || !kin_positive(p->range_t))
+    if (!kin_positive(p->overload_f) || !kin_positive(p->overload_t) || !kin_positive(p->range_f) ||
+        !kin_positive(p->range_t))
         BAD("overload and range limits must be positive");
     if (!kin_nonneg(p->stale_s))
         BAD("stale time must be >= 0");

@@ -5,9 +5,9 @@
 #include "vf/gvf.h"
 
 #include <math.h>
+#include <string.h>
 
 #include "kin/kin_math.h"
-#include <string.h>
 
 void gvf_params_default(gvf_params *gp)
 {
@@ -31,7 +31,6 @@ void gvf_params_default(gvf_params *gp)
     gp->a_self = CTL_ADJ_A_SELF;
 }
 
-
 int gvf_params_check(const gvf_params *gp, char *why, size_t why_len)
 {
     if (!gp)
@@ -42,7 +41,8 @@ int gvf_params_check(const gvf_params *gp, char *why, size_t why_len)
         return ctl_reject(why, why_len, CTL_E_INVAL, "GVF: dead bands must be >= 0");
     if (!kin_positive(gp->w_max) || !kin_positive(gp->a_brake) || !kin_positive(gp->alpha_brake))
         return ctl_reject(why, why_len, CTL_E_INVAL, "GVF: w_max, a_brake, alpha_brake must be > 0");
-    if (!kin_positive(gp->f_max) || !kin_positive(gp->t_max) || gp->f_max <= gp->f_dead || gp->t_max <= gp->t_dead)
+    if (!kin_positive(gp->f_max) || !kin_positive(gp->t_max) || gp->f_max <= gp->f_dead ||
+        gp->t_max <= gp->t_dead)
         return ctl_reject(why, why_len, CTL_E_INVAL,
                           "GVF: overload limits must be > 0 and above the dead bands");
     if (!kin_positive(gp->ref_len) || !kin_positive(gp->ref_ang))

@@ -47,13 +47,6 @@ double vf_transition(double d, double mu, double c_out, int n)
     return c_out + (1.0 - c_out) * un;
 }
 
-/* The discrete stop (vf_bound.h): from v = (m + f) a dt the arm moves
- * v, v - a dt, ..., f a dt for one period each, D(v) = v dt + D(v - a dt). */
-double vf_brake_speed(double d, double a, double dt)
-{
-    return kin_brake_speed(d, a, dt);
-}
-
 /* A unit vector perpendicular to a (deterministic). */
 static void any_perp(const kin_vec3 *a, kin_vec3 *out)
 {
@@ -191,7 +184,7 @@ unsigned vf_clamp(const vf_constraint *c, int nc, const kin_vec3 *p, double a_br
             if (shape && pass == 0) /* the transition, (5.16) / (5.17) / (5.23) */
                 target = vn * vf_transition(d, c[i].mu, c[i].c_out, c[i].n_exp);
             if (c[i].hard) {
-                double b = vf_brake_speed(d, a_brake, dt);
+                double b = kin_brake_speed(d, a_brake, dt);
                 if (target > b)
                     target = b;
             }
@@ -212,7 +205,7 @@ unsigned vf_clamp(const vf_constraint *c, int nc, const kin_vec3 *p, double a_br
         kin_vec3 n;
         vf_constraint_eval(&c[i], p, v, &d, &n);
         double vn = kin_v3_dot(&n, v);
-        double b = vf_brake_speed(d, a_brake, dt);
+        double b = kin_brake_speed(d, a_brake, dt);
         if (vn > b * (1.0 + 1e-12) + 1e-15) {
             double l = b / vn;
             if (l < lam)

@@ -28,7 +28,8 @@
  *      largest speed from which an arm executing each command for one
  *      period dt and decelerating at most a_brake stops exactly at the
  *      boundary: for v = (m + f) a dt (m integer, f in [0, 1)) the stop
- *      covers D(v) = a dt^2 ((m + 1) f + m (m + 1) / 2), B = D^-1. For
+ *      covers D(v) = a dt^2 ((m + 1) f + m (m + 1) / 2), B = D^-1
+ *      (kin_brake_speed, kin/kin_math.h, shared with the joint limits). For
  *      d <= a dt^2 it is d / dt (the last step lands on the boundary); for
  *      large d about sqrt(2 a d). An ideal plant (q += qd dt) therefore never
  *      crosses a hard boundary, however hard the hand pushes, and a real
@@ -97,10 +98,6 @@ double vf_cu_target(double e_norm, double mu_e);
 /* The shaping T(d) above. mu >= 0 (0: no band, T = 1 inside), c_out in
  * [0, 1], n >= 1. */
 double vf_transition(double d, double mu, double c_out, int n);
-
-/* The braking envelope B(d) [speed] for deceleration a > 0 and period
- * dt > 0; 0 for d <= 0. */
-double vf_brake_speed(double d, double a, double dt);
 
 typedef enum { VF_G_FIXED = 0, VF_G_PLANE = 1, VF_G_CYL = 2, VF_G_CONE = 3, VF_G_APEX = 4 } vf_geom;
 

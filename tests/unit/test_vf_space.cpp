@@ -295,11 +295,11 @@ TEST(VfBound, BrakingEnvelopeStopsAtTheBoundary) {
     const double a = 0.5;
     for (double d0 : {1e-6, 1e-4, 3e-3, 0.02, 0.3}) {
       // from the envelope speed, each step as fast as allowed
-      double x = 0.0, v = vf_brake_speed(d0, a, dt), vprev = v;
+      double x = 0.0, v = kin_brake_speed(d0, a, dt), vprev = v;
       int steps = 0;
       while (v > 0.0 && steps < 100000) {
         x += v * dt;
-        v = vf_brake_speed(d0 - x, a, dt);
+        v = kin_brake_speed(d0 - x, a, dt);
         EXPECT_LE(vprev - v, a * dt * (1 + 1e-9) + 1e-15);  // never more than a
         vprev = v;
         steps++;
@@ -309,10 +309,10 @@ TEST(VfBound, BrakingEnvelopeStopsAtTheBoundary) {
     }
     // large distances: about sqrt(2 a d) - a dt / 2
     double d = 0.1;
-    EXPECT_NEAR(vf_brake_speed(d, a, dt), std::sqrt(2 * a * d) - 0.5 * a * dt, 2 * a * dt);
-    EXPECT_EQ(vf_brake_speed(0.0, a, dt), 0.0);
-    EXPECT_EQ(vf_brake_speed(-1.0, a, dt), 0.0);
-    EXPECT_NEAR(vf_brake_speed(0.1 * a * dt * dt, a, dt), 0.1 * a * dt, 1e-15);
+    EXPECT_NEAR(kin_brake_speed(d, a, dt), std::sqrt(2 * a * d) - 0.5 * a * dt, 2 * a * dt);
+    EXPECT_EQ(kin_brake_speed(0.0, a, dt), 0.0);
+    EXPECT_EQ(kin_brake_speed(-1.0, a, dt), 0.0);
+    EXPECT_NEAR(kin_brake_speed(0.1 * a * dt * dt, a, dt), 0.1 * a * dt, 1e-15);
   }
 }
 
@@ -328,7 +328,7 @@ TEST(VfBound, ClampOnlyTouchesTheOutwardComponent) {
   unsigned m = vf_clamp(&c, 1, &p, 0.5, 0.005, 1, &v);
   EXPECT_NEAR(v.v[1], 0.1, 1e-15);
   EXPECT_NEAR(v.v[2], -0.05, 1e-15);
-  EXPECT_LE(v.v[0], vf_brake_speed(0.03, 0.5, 0.005) + 1e-15);
+  EXPECT_LE(v.v[0], kin_brake_speed(0.03, 0.5, 0.005) + 1e-15);
   EXPECT_EQ(m, 1u);
   kin_vec3 vin = {{-0.2, 0.1, 0}};
   EXPECT_EQ(vf_clamp(&c, 1, &p, 0.5, 0.005, 1, &vin), 0u);  // inward: untouched
