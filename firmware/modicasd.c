@@ -10,6 +10,9 @@
  *   2  usage or configuration error (message names the file, line and key)
  *   3  the HAL instance could not be opened
  *   4  the DDS transport could not be opened (--dds)
+ * With --check-rt (the readiness report, docs/check-rt.md):
+ *   0  ready (no check failed), 1 not ready (the failing checks listed),
+ *   2  usage or configuration error
  */
 #include <getopt.h>
 #include <inttypes.h>
@@ -22,6 +25,7 @@
 #include "comm/comm_dds.h"
 #include "comm/comm_proc.h"
 #include "comm/cpm.h"
+#include "core/check_rt.h"
 #include "core/config.h"
 #include "core/executive.h"
 #include "core/runtime.h"
@@ -66,12 +70,18 @@ static void usage(FILE *out)
             "  --security DIR        DDS Security with the keystore DIR (default\n"
             "                        $MODICAS_SECURITY; docs/security.md): only\n"
             "                        authenticated hosts, the owner is an identity\n"
+            "  --check-rt            report whether this PC is ready for the cycle (PREEMPT_RT,\n"
+            "                        isolated control CPU, limits, the CAN link, a 10 s\n"
+            "                        wake-up lateness measurement) and exit; docs/check-rt.md\n"
+            "  --check-seconds S     length of that measurement (default 10; 0 = none)\n"
+            "  --json                --check-rt: the report as JSON on stdout\n"
             "  -v, --verbose         acknowledgements to stderr\n"
             "  -h, --help            this text\n"
             "\n"
             "Exit codes: 0 reached EXIT without a fault; 1 ended otherwise (fault,\n"
             "time limit, signal); 2 usage or configuration error; 3 HAL open failed;\n"
-            "4 DDS could not be opened (also: the --security keystore refused, with why).\n");
+            "4 DDS could not be opened (also: the --security keystore refused, with why).\n"
+            "With --check-rt: 0 ready, 1 not ready, 2 usage or configuration error.\n");
 }
 
 static void write_stats(const char *path, const exec_stats *st, const modicas_runtime *rt)
@@ -95,6 +105,42 @@ static void write_stats(const char *path, const exec_stats *st, const modicas_ru
             exec_hist_percentile(st->compute_hist, 0.99), st->compute_max,
             st->pace_resyncs, sys_state_name(rt->state), rt->faults);
     fclose(f);
+}
+
+/* modicasd --check-rt: the readiness report for this configuration. */
+static int run_check_rt(const modicas_config *cfg, double seconds, int json)
+{
+    if (!(seconds >= 0 && seconds <= 3600)) {
+        fprintf(stderr, "modicasd: --check-seconds: %g is outside [0, 3600]\n", seconds);
+        return 2;
+    }
+    check_rt_expect e;
+    check_rt_expect_default(&e);
+    e.cpu = cfg->rt_cpu;
+    e.priority = cfg->rt_priority;
+    e.period_s = 1.0 / cfg->rate_hz;
+    e.late_p99_max_s = 0.05 * e.period_s;
+    e.late_max_max_s = 0.20 * e.period_s;
+    e.measure_s = seconds;
+    e.can_iface = strcmp(cfg->hal, "pa10_can") == 0 ? cfg->can_iface : NULL;
+    e.can_bitrate = (uint32_t)cfg->can_bitrate;
+    e.can_data_bitrate = (uint32_t)cfg->can_data_bitrate;
+    e.can_restart_ms = (uint32_t)cfg->can_restart_ms;
+    e.can_txqueuelen = (uint32_t)cfg->can_txqueuelen;
+    static check_rt_report rep; /* holds a histogram: not on the stack */
+    char err[256];
+    if (!json && seconds > 0)
+        fprintf(stderr, "modicasd: check-rt: measuring wake-up lateness at %.0f Hz for %g s ...\n",
+                cfg->rate_hz, seconds);
+    if (check_rt_run(&e, &rep, err, sizeof(err)) != 0) {
+        fprintf(stderr, "modicasd: %s\n", err);
+        return 2;
+    }
+    if (json)
+        check_rt_write_json(stdout, &rep);
+    else
+        check_rt_write_text(stdout, &rep);
+    return rep.failed == 0 ? 0 : 1;
 }
 
 /* Large: the runtime holds its queues' storage. Static, not on the stack. */
@@ -138,6 +184,9 @@ int main(int argc, char **argv)
         { "partition", required_argument, 0, 'P' },
         { "host-lease", required_argument, 0, 'L' },
         { "security", required_argument, 0, 'K' },
+        { "check-rt", no_argument, 0, 'R' },
+        { "check-seconds", required_argument, 0, 'T' },
+        { "json", no_argument, 0, 'J' },
         { "verbose", no_argument, 0, 'v' },
         { "help", no_argument, 0, 'h' },
         { 0, 0, 0, 0 },
@@ -146,6 +195,8 @@ int main(int argc, char **argv)
     const char *tel = NULL, *acklog = NULL, *snapshot = NULL, *stats = NULL, *can = NULL;
     double pace = -1, rate = -1, max_time = -1;
     int verbose = 0;
+    int check_rt = 0, json = 0;
+    double check_seconds = 10.0;
     int dds = -1; /* -1: the default (on without a scenario) */
     double domain = -1, host_lease = -1;
     const char *partition = NULL;
@@ -172,6 +223,9 @@ int main(int argc, char **argv)
         case 'P': partition = optarg; break;
         case 'L': host_lease = strtod(optarg, &end); break;
         case 'K': security = optarg; break;
+        case 'R': check_rt = 1; break;
+        case 'T': check_seconds = strtod(optarg, &end); break;
+        case 'J': json = 1; break;
         case 'v': verbose = 1; break;
         case 'h': usage(stdout); return 0;
         default: usage(stderr); return 2;
@@ -229,6 +283,13 @@ int main(int argc, char **argv)
     }
     if (config_validate(&cfg, err, sizeof(err)) != 0) {
         fprintf(stderr, "modicasd: %s\n", err);
+        return 2;
+    }
+
+    if (check_rt)
+        return run_check_rt(&cfg, check_seconds, json);
+    if (json) {
+        fprintf(stderr, "modicasd: --json goes with --check-rt\n");
         return 2;
     }
 

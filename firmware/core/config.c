@@ -27,6 +27,10 @@ void config_defaults(modicas_config *c)
     c->pace = 0.0;
     c->rt_priority = 80;
     c->rt_cpu = -1;
+    c->can_bitrate = 1000000;
+    c->can_data_bitrate = 0;
+    c->can_restart_ms = 100;
+    c->can_txqueuelen = 1000;
     c->max_time = 0.0;
     c->loop_fts = 1;
     c->loop_nav = 1;
@@ -126,6 +130,10 @@ static const key_desc keys[] = {
     { "hal", "instance", K_STRING, OFF(hal), 1, 1, 0, 0, CFG_HAL_NAME_LEN },
     { "hal", "model", K_STRING, OFF(model), 1, 1, 0, 0, CFG_PATH_LEN },
     { "hal", "can", K_STRING, OFF(can_iface), 1, 1, 0, 0, CFG_HAL_NAME_LEN },
+    { "hal", "can_bitrate", K_INT, OFF(can_bitrate), 1, 1, 10000, 1000000, 0 },
+    { "hal", "can_data_bitrate", K_INT, OFF(can_data_bitrate), 1, 1, 0, 12000000, 0 },
+    { "hal", "can_restart_ms", K_INT, OFF(can_restart_ms), 1, 1, 0, 60000, 0 },
+    { "hal", "can_txqueuelen", K_INT, OFF(can_txqueuelen), 1, 1, 10, 100000, 0 },
     D("hal", "q0_deg", q0, 6, DEG, -360.0, 360.0),
     { "hal", "seed", K_U64, OFF(seed), 1, 1, 0, 0, 0 },
     D("sim", "fts_noise_n", fts_noise_sigma, 1, 1.0, 0.0, 100.0),

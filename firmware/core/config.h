@@ -46,6 +46,12 @@ typedef struct {
     char hal[CFG_HAL_NAME_LEN];
     char model[CFG_PATH_LEN];    /* MJCF for the mujoco plant ("" = built-in path) */
     char can_iface[CFG_HAL_NAME_LEN];
+    /* the CAN link as the PC must have it (the service's can-setup brings
+     * it up so, modicasd --check-rt checks it) */
+    int can_bitrate;             /* [bit/s] */
+    int can_data_bitrate;        /* CAN FD data phase [bit/s], 0: classic CAN */
+    int can_restart_ms;          /* automatic restart after bus-off [ms] */
+    int can_txqueuelen;          /* transmit queue [frames] */
     double q0[6];                /* initial joints of a simulated arm [rad] */
     uint64_t seed;
 

@@ -13,7 +13,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <fcntl.h>
 #include <sys/mman.h>
+#include <unistd.h>
 #include <time.h>
 
 #include "kin/kin_quat.h"
@@ -353,6 +355,21 @@ static int run_realtime(modicas_runtime *rt, cpm *parser, const scenario *sc,
     if (!opt->no_mlock && mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
         fprintf(stderr, "modicasd: mlockall: %s (continuing without)\n", strerror(errno));
 #endif
+    /* Keep the CPUs out of deep idle states while the cycle runs: the PM QoS
+     * request holds as long as the file stays open (kernel
+     * Documentation/power/pm_qos_interface.rst). modicasd --check-rt
+     * reports whether the device is there. */
+    int dma_fd = open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC);
+    if (dma_fd >= 0) {
+        int32_t zero = 0;
+        if (write(dma_fd, &zero, sizeof(zero)) != (ssize_t)sizeof(zero)) {
+            close(dma_fd);
+            dma_fd = -1;
+        }
+    }
+    if (dma_fd < 0)
+        fprintf(stderr, "modicasd: /dev/cpu_dma_latency: %s (CPU idle states not limited)\n",
+                strerror(errno));
     rt_thread_ctx c;
     memset(&c, 0, sizeof(c));
     c.rt = rt;
@@ -386,6 +403,8 @@ static int run_realtime(modicas_runtime *rt, cpm *parser, const scenario *sc,
         rc = pthread_create(&th, &attr, rt_thread, &c);
         if (rc != 0) {
             fprintf(stderr, "modicasd: pthread_create: %s\n", strerror(rc));
+            if (dma_fd >= 0)
+                close(dma_fd);
             return -1;
         }
     }
@@ -410,6 +429,8 @@ static int run_realtime(modicas_runtime *rt, cpm *parser, const scenario *sc,
         }
     }
     pthread_join(th, NULL);
+    if (dma_fd >= 0)
+        close(dma_fd);
     st->wall_time = now_s() - wall0;
     st->sim_time = rt->t;
     if (opt->snapshot_png && rt->hal->opened)

@@ -78,5 +78,29 @@ printf '@0 INIT\n@1 START\n@5 FAULT drive 1\n' >"$TMP/f.scn"
 "$BIN" --hal ideal --scenario "$TMP/f.scn" --max-time 0.2 2>"$TMP/e"; rc=$?
 [ $rc -eq 1 ] && grep -q "DRIVE" "$TMP/e" && ok || bad "fault run rc $rc: $(cat "$TMP/e")"
 
+# --check-rt (docs/check-rt.md): the exit code is the JSON's verdict; every
+# documented key is there; a CAN HAL on an interface that is no controller fails.
+"$BIN" --check-rt --json --check-seconds 0.2 >"$TMP/crt.json" 2>"$TMP/e"; rc=$?
+/usr/bin/python3 - "$TMP/crt.json" "$rc" <<'PY' && ok || bad "check-rt json (rc $rc): $(cat "$TMP/e")"
+import json, sys
+j = json.load(open(sys.argv[1])); rc = int(sys.argv[2])
+keys = ["preempt_rt", "clocksource", "sched_rt_runtime_us", "cpu_dma_latency", "control_cpu",
+        "cpu_governor", "isolcpus", "nohz_full", "rcu_nocbs", "smt_sibling", "memlock", "rtprio",
+        "can_link", "can_bitrate", "can_restart_ms", "can_txqueuelen", "can_errors", "wakeup_latency"]
+assert list(j["checks"]) == keys, list(j["checks"])
+failed = [k for k in keys if j["checks"][k]["verdict"] == "fail"]
+assert j["failed"] == failed and j["ready"] == (not failed) and rc == (0 if not failed else 1), (rc, failed)
+assert all(j["checks"][k]["verdict"] == "skip" for k in keys if k.startswith("can_")), "simulated HAL: CAN skipped"
+assert j["checks"]["control_cpu"]["verdict"] == "fail", "rt_cpu = -1 is not ready"
+L = j["latency"]
+assert L["measured"] and L["samples"] == 200 and 0 <= L["p50_s"] <= L["p99_s"] <= L["max_s"] + 1e-6, L
+PY
+printf '[executive]\nrt_cpu = 0\n[hal]\ninstance = pa10_can\ncan = lo\n' >"$TMP/crt.ini"
+"$BIN" --config "$TMP/crt.ini" --check-rt --check-seconds 0 >"$TMP/crt.txt" 2>&1; rc=$?
+[ $rc -eq 1 ] && grep -q "^can_link *fail.*not a controller" "$TMP/crt.txt" && grep -q "^not ready: .*can_link" "$TMP/crt.txt" \
+  && grep -q "^wakeup_latency *skip" "$TMP/crt.txt" && ok || bad "check-rt on lo: rc $rc $(cat "$TMP/crt.txt")"
+"$BIN" --check-rt --check-seconds -1 >/dev/null 2>&1; [ $? -eq 2 ] && ok || bad "--check-seconds -1 not exit 2"
+"$BIN" --json --hal ideal --max-time 0.01 >/dev/null 2>&1; [ $? -eq 2 ] && ok || bad "--json without --check-rt not exit 2"
+
 echo "modicasd tests: $pass passed, $fail failed"
 [ $fail -eq 0 ]
