@@ -31,7 +31,7 @@ endif
 
 WARN     := -Wall -Wextra -Werror
 OPT      ?= -O2 -g
-CPPFLAGS := -Ifirmware -Ihal -Iproto -Isim_hal -MMD -MP
+CPPFLAGS := -MMD -MP
 CFLAGS   := -std=c11 $(WARN) $(OPT) -D_GNU_SOURCE -fno-fast-math
 CXXFLAGS := -std=c++17 $(WARN) $(OPT) -I/usr/include/eigen3 -fno-fast-math
 LDLIBS_C := -lm
@@ -47,6 +47,29 @@ MUJOCO_LIBS := -lmujoco
 KDL_CFLAGS  := $(shell pkg-config --cflags orocos-kdl 2>/dev/null)
 KDL_LIBS    := $(shell pkg-config --libs orocos-kdl 2>/dev/null || echo -lorocos-kdl)
 
+# ---- include paths: each folder sees only what it may use ------------------
+# (docs/architecture.md, "Dependencies"). A source file gets the INC_ of its
+# own folder if there is one (sim_hal/pa10-sim), else that of its top folder:
+# `$(call inc_of,FILE)` in every compile rule. A wrong-way include (the
+# firmware including the plant's header, a driver the runtime's) is then a
+# build error; `make layering-test` shows it (mk/layering.mk).
+#   firmware/   its own folders, the HAL interface (hal/include), proto
+#   hal/        drivers: the HAL interface, hal/ itself, proto, the pure math (firmware/kin)
+#   sim_hal/    the plant: the HAL interface, proto, sim_hal/ itself
+#   sim_hal/pa10-sim/  the virtual drives: the HAL interface, the CAN parts of hal/, proto
+#   tests/, bench/: what they test; host_tools/, proto/: as before (their own part)
+INC_firmware         := -Ifirmware -Ihal/include -Iproto
+INC_hal              := -Ihal/include -Ihal -Iproto -Ifirmware/kin
+INC_sim_hal          := -Ihal/include -Iproto -Isim_hal
+INC_sim_hal/pa10-sim := -Ihal/include -Ihal -Iproto -Isim_hal/pa10-sim
+INC_EVERYTHING       := -Ifirmware -Ihal/include -Ihal -Iproto -Isim_hal
+INC_tests            := $(INC_EVERYTHING)
+INC_bench            := $(INC_EVERYTHING)
+INC_host_tools       := $(INC_EVERYTHING)
+INC_proto            := $(INC_EVERYTHING)
+inc_dir_ = $(patsubst %/,%,$(dir $(1)))
+inc_of   = $(if $(INC_$(call inc_dir_,$(1))),$(INC_$(call inc_dir_,$(1))),$(INC_$(firstword $(subst /, ,$(1)))))
+
 # ---- sources ---------------------------------------------------------------
 KIN_SRC  := $(wildcard firmware/kin/*.c)
 KIN_OBJ  := $(KIN_SRC:%.c=$(OBJ)/%.o)
@@ -55,7 +78,7 @@ KIN_LIB  := $(BUILD)/lib/libmodicas_kin.a
 
 # The firmware proper (C11): runtime, comm, controllers, sensor loops, HAL.
 FW_SRC  := $(wildcard firmware/core/*.c firmware/comm/*.c firmware/control/*.c \
-                      firmware/fts/*.c firmware/nav/*.c firmware/vf/*.c hal/*.c)
+                      firmware/fts/*.c firmware/nav/*.c firmware/vf/*.c hal/*.c) proto/flagnames.c
 FW_OBJ  := $(FW_SRC:%.c=$(OBJ)/%.o)
 FW_AOBJ := $(FW_SRC:%.c=$(ASANOBJ)/%.o)
 FW_LIB  := $(BUILD)/lib/libmodicas_fw.a
@@ -66,6 +89,23 @@ SIM_OBJ  := $(SIM_SRC:%.c=$(OBJ)/%.o)
 SIM_AOBJ := $(SIM_SRC:%.c=$(ASANOBJ)/%.o)
 SIM_LIB  := $(BUILD)/lib/libmodicas_sim.a
 SIM_LIBS := -lmujoco -lEGL -lOpenGL -lpng -lz
+
+# The HAL instances a program links (they register themselves: hal_registry.h;
+# -u pulls each one's object out of its archive). The target has the real
+# arm's and the integrator; the plant comes to it as a module.
+HAL_LINKED     := ideal pa10_can
+HAL_LINKED_SIM := $(HAL_LINKED) mujoco
+hal_link        = $(foreach h,$(1),-Wl,-u,modicas_hal_$(h))
+
+# The loadable plant (build/lib/modicas/hal_mujoco.so) and the models beside
+# the build's programs (build/share/modicas/models/): both found relative to
+# the executable (hal/include/hal_path.h), as installed under /usr.
+HAL_MODULE_DIR := $(BUILD)/lib/modicas
+HAL_MODULES    := $(HAL_MODULE_DIR)/hal_mujoco.so
+HAL_MUJOCO_OBJ := $(OBJ)/sim_hal/mujoco_plant.o $(OBJ)/sim_hal/render_egl.o $(OBJ)/hal/hal_path.o \
+                  $(OBJ)/hal/module/hal_module.o
+MODEL_DIR      := $(BUILD)/share/modicas/models
+MODEL_FILES    := $(patsubst sim_hal/models/%,$(MODEL_DIR)/%,$(wildcard sim_hal/models/*.xml))
 
 FW_LIBS := -linih -lpthread -lm
 
@@ -85,7 +125,9 @@ PROGRAMS := $(BIN)/modicasd $(BIN)/unit_tests $(BIN)/modicas-kin $(BIN)/bench_ki
 # ---- top-level targets -------------------------------------------------------
 .PHONY: all test unit asan tooltests bench bench-run demo clean deps
 
-all: $(PROGRAMS)
+# all: its prerequisites are named after the mk/ fragments are read (the end
+# of this file), so that a fragment's PROGRAMS are built too.
+all:
 
 deps:
 	@bash scripts/install-deps.sh
@@ -164,13 +206,30 @@ $(BUILD)/lib/libmodicas_sim_asan.a: $(SIM_AOBJ)
 ALL_LIBS      := $(FW_LIB) $(SIM_LIB) $(KIN_LIB)
 ALL_LIBS_ASAN := $(BUILD)/lib/libmodicas_fw_asan.a $(BUILD)/lib/libmodicas_sim_asan.a \
                  $(BUILD)/lib/libmodicas_kin_asan.a
-# The firmware and the plant refer to each other only through the HAL
-# registry; --start-group lets the linker resolve that in any order.
-LINK_ALL      = -Wl,--start-group $(1) -Wl,--end-group $(SIM_LIBS) $(FW_LIBS)
+# LINK_ALL: a program with the plant linked in (tests, benches, experiments);
+# LINK_TARGET: one without it (modicasd, pa10-sim: no MuJoCo, EGL, OpenGL or
+# PNG; `--hal mujoco` loads the module). --start-group: the archives refer to
+# each other in any order.
+LINK_ALL      = $(call hal_link,$(HAL_LINKED_SIM)) -Wl,--start-group $(1) -Wl,--end-group \
+                $(SIM_LIBS) $(FW_LIBS)
+LINK_TARGET   = $(call hal_link,$(HAL_LINKED)) -Wl,--start-group $(1) -Wl,--end-group $(FW_LIBS)
+TARGET_LIBS  := $(FW_LIB) $(KIN_LIB)
 
-$(BIN)/modicasd: $(OBJ)/firmware/modicasd.o $(ALL_LIBS)
+$(BIN)/modicasd: $(OBJ)/firmware/modicasd.o $(TARGET_LIBS) | $(HAL_MODULES) $(MODEL_FILES)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -o $@ $< $(call LINK_ALL,$(ALL_LIBS))
+	$(CC) $(CFLAGS) -o $@ $< $(call LINK_TARGET,$(TARGET_LIBS))
+
+# The plant as a module: its objects (PIC), the path helper, the entry point;
+# only modicas_hal_module exported (hal/module/hal_module.map); -z defs: it
+# needs nothing of the program that loads it.
+$(HAL_MODULE_DIR)/hal_mujoco.so: $(HAL_MUJOCO_OBJ) hal/module/hal_module.map
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -shared -Wl,-soname,hal_mujoco.so -Wl,-z,defs \
+	  -Wl,--version-script=hal/module/hal_module.map -o $@ $(HAL_MUJOCO_OBJ) $(SIM_LIBS) -lm
+
+$(MODEL_DIR)/%: sim_hal/models/%
+	@mkdir -p $(@D)
+	cp $< $@
 
 $(BIN)/unit_tests: $(UNIT_OBJ) $(ALL_LIBS)
 	@mkdir -p $(@D)
@@ -197,32 +256,40 @@ $(BIN)/bench_kin: $(BENCH_KIN_OBJ) $(KIN_LIB)
 	$(CXX) $(CXXFLAGS) -o $@ $(BENCH_KIN_OBJ) $(KIN_LIB) $(KDL_LIBS) $(LDLIBS_C)
 
 # ---- pattern rules ------------------------------------------------------------
-# Unit tests find the MJCF model relative to the repository root; the plant
-# has the model's path built in (overridable with [hal] model).
+# Unit tests find reference files relative to the repository root (the
+# programs' own lookups go relative to the executable: hal_path.h).
 $(OBJ)/tests/%.o: CPPFLAGS += -DMODICAS_SOURCE_DIR=\"$(CURDIR)\"
 $(ASANOBJ)/tests/%.o: CPPFLAGS += -DMODICAS_SOURCE_DIR=\"$(CURDIR)\"
-$(OBJ)/sim_hal/%.o: CPPFLAGS += -DMODICAS_MODEL_PATH=\"$(CURDIR)/sim_hal/models/pa10_6c.xml\"
-$(ASANOBJ)/sim_hal/%.o: CPPFLAGS += -DMODICAS_MODEL_PATH=\"$(CURDIR)/sim_hal/models/pa10_6c.xml\"
 $(OBJ)/bench/%.o: CXXFLAGS += $(KDL_CFLAGS)
+# The module's objects are position-independent (the hal/ drivers as well:
+# one object serves the programs and the module).
+$(OBJ)/sim_hal/%.o $(OBJ)/hal/%.o: CFLAGS += -fPIC
 
 $(OBJ)/%.o: %.c
 	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) $(CFLAGS) -c $< -o $@
+	$(CC) $(CPPFLAGS) $(call inc_of,$<) $(CFLAGS) -c $< -o $@
 
 $(OBJ)/%.o: %.cpp
 	@mkdir -p $(@D)
-	$(CXX) $(CPPFLAGS) $(CXXFLAGS) -c $< -o $@
+	$(CXX) $(CPPFLAGS) $(call inc_of,$<) $(CXXFLAGS) -c $< -o $@
 
 $(ASANOBJ)/%.o: %.c
 	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) $(CFLAGS) $(SANFLAGS) $(SAN_OPT) -c $< -o $@
+	$(CC) $(CPPFLAGS) $(call inc_of,$<) $(CFLAGS) $(SANFLAGS) $(SAN_OPT) -c $< -o $@
 
 $(ASANOBJ)/%.o: %.cpp
 	@mkdir -p $(@D)
-	$(CXX) $(CPPFLAGS) $(CXXFLAGS) $(SANFLAGS) $(SAN_OPT) -c $< -o $@
+	$(CXX) $(CPPFLAGS) $(call inc_of,$<) $(CXXFLAGS) $(SANFLAGS) $(SAN_OPT) -c $< -o $@
 
 # Fragments of subsystems (DDS, CAN, ...): each adds its sources, programs
 # and test steps; see mk/README.
 -include $(sort $(wildcard mk/*.mk))
+
+# After the fragments: `all` and `bench-run` take what they added to
+# PROGRAMS and BENCH_STEPS (a prerequisite list is expanded when its rule is
+# read). Every program finds the models beside it (build/share/modicas/models).
+all: $(PROGRAMS) $(HAL_MODULES) $(MODEL_FILES)
+bench-run: $(BENCH_STEPS)
+$(PROGRAMS) $(TEST_BINS): | $(MODEL_FILES)
 
 -include $(shell find $(BUILD) -name '*.d' 2>/dev/null)

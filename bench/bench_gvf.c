@@ -39,7 +39,7 @@ static void stats(double *v, int n, double *p50, double *p99)
 
 static int bench_fts(FILE *out)
 {
-    hal_instance *hal = hal_ideal_instance();
+    hal_instance *hal = hal_find("ideal");
     hal_options o;
     hal_options_default(&o);
     const double q0[6] = { 0, 15 * M_PI / 180, 100 * M_PI / 180, 0, -25 * M_PI / 180, 0 };

@@ -10,6 +10,8 @@
  *   2  usage or configuration error (message names the file, line and key)
  *   3  the HAL instance could not be opened
  *   4  the DDS transport could not be opened (--dds)
+ *   5  the HAL instance is a loadable module that is not installed or does
+ *      not load (`--hal mujoco`: the package modicas-sim, hal_mujoco.so)
  */
 #include <getopt.h>
 #include <inttypes.h>
@@ -27,6 +29,13 @@
 #include "core/runtime.h"
 #include "core/scenario.h"
 #include "hal.h"
+#include "hal_path.h"
+
+/* The HAL modules this project ships, and the package that has them: what
+ * the message for a missing module names. */
+static const struct { const char *hal, *package; } hal_modules[] = {
+    { "mujoco", "modicas-sim" },
+};
 
 static void usage(FILE *out)
 {
@@ -36,11 +45,19 @@ static void usage(FILE *out)
             "The modicas target for the PA10-6C: state machine, task loops, motion\n"
             "controllers, on a HAL instance chosen by name.\n"
             "\n"
-            "  --hal NAME            HAL instance (");
+            "  --hal NAME            HAL instance: linked in: ");
     for (const char *const *n = hal_names(); *n; n++)
         fprintf(out, "%s%s", n == hal_names() ? "" : ", ", *n);
+    char dir[256], why[200];
+    if (hal_path_module_dir(dir, sizeof dir, why, sizeof why) != 0)
+        snprintf(dir, sizeof dir, "(unknown: %.200s)", why);
+    fprintf(out, ";\n                        loadable modules (hal_NAME.so in %s,\n"
+                 "                        $MODICAS_HAL_DIR overrides): ", dir);
+    for (size_t i = 0; i < sizeof hal_modules / sizeof hal_modules[0]; i++)
+        fprintf(out, "%s%s (package %s)", i ? ", " : "", hal_modules[i].hal,
+                hal_modules[i].package);
     fprintf(out,
-            "; default mujoco)\n"
+            "; default mujoco\n"
             "  --clock sim|realtime  lockstep with the plant, or SCHED_FIFO at absolute\n"
             "                        deadlines (default sim)\n"
             "  --pace X              sim clock: X times real time (0 = as fast as possible)\n"
@@ -71,7 +88,11 @@ static void usage(FILE *out)
             "\n"
             "Exit codes: 0 reached EXIT without a fault; 1 ended otherwise (fault,\n"
             "time limit, signal); 2 usage or configuration error; 3 HAL open failed;\n"
-            "4 DDS could not be opened (also: the --security keystore refused, with why).\n");
+            "4 DDS could not be opened (also: the --security keystore refused, with why);\n"
+            "5 the HAL is a module that is not installed or does not load (the message\n"
+            "names the package: modicas-sim for mujoco).\n"
+            "Environment: MODICAS_HAL_DIR (HAL modules), MODICAS_MODEL_DIR (the plant's\n"
+            "models; default <exe dir>/../share/modicas/models; [hal] model overrides).\n");
 }
 
 static void write_stats(const char *path, const exec_stats *st, const modicas_runtime *rt)
@@ -267,7 +288,27 @@ int main(int argc, char **argv)
         return 2;
     }
 
-    hal_instance *inst = hal_find(cfg.hal);
+    /* The HAL by name: linked in, or a module loaded now (not in the cycle). */
+    hal_instance *inst = NULL;
+    int lrc = hal_lookup(cfg.hal, &inst, err, sizeof(err));
+    if (lrc == HAL_ENOENT || lrc == HAL_EMODULE) {
+        const char *pkg = NULL;
+        for (size_t i = 0; i < sizeof hal_modules / sizeof hal_modules[0]; i++)
+            if (strcmp(hal_modules[i].hal, cfg.hal) == 0)
+                pkg = hal_modules[i].package;
+        if (pkg) {
+            fprintf(stderr, "modicasd: --hal %s: %s\nmodicasd: the '%s' HAL is a loadable module, "
+                            "in the package %s: install it (apt install %s), or set "
+                            "MODICAS_HAL_DIR to the directory with hal_%s.so\n",
+                    cfg.hal, err, cfg.hal, pkg, pkg, cfg.hal);
+            return 5;
+        }
+        if (lrc == HAL_EMODULE) {
+            fprintf(stderr, "modicasd: --hal %s: %s\n", cfg.hal, err);
+            return 5;
+        }
+        /* an unknown name: runtime_open below says which names are known (exit 2) */
+    }
     if (inst) {
         char warn[1024];
         if (hal_missing_services(inst, warn, sizeof(warn)) > 0)

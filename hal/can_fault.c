@@ -7,7 +7,7 @@
 #include <string.h>
 
 #include "can_profile.h"
-#include "core/flagnames.h"
+#include "flagnames.h"
 
 uint32_t can_fault_classify(const can_msg *m)
 {

@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "hal_path.h"
 #include "hal_registry.h"
 
 void hal_options_default(hal_options *o)
@@ -24,23 +25,66 @@ void hal_options_default(hal_options *o)
     o->tool_mass = 0.0;
 }
 
+static int valid_name(const char *s)
+{
+    size_t n = s ? strlen(s) : 0;
+    if (n < 1 || n > 31)
+        return 0;
+    for (size_t i = 0; i < n; i++)
+        if (!((s[i] >= 'a' && s[i] <= 'z') || (s[i] >= '0' && s[i] <= '9') || s[i] == '_'))
+            return 0;
+    return 1;
+}
+
+int hal_lookup(const char *name, hal_instance **out, char *err, size_t errlen)
+{
+    char why[512];
+    if (!err || !errlen) {
+        err = why;
+        errlen = sizeof why;
+    }
+    err[0] = '\0';
+    *out = NULL;
+    if (!valid_name(name)) {
+        snprintf(err, errlen, "'%s' is not a HAL name ([a-z0-9_], 1..31 characters)",
+                 name ? name : "");
+        return HAL_EINVAL;
+    }
+    size_t n;
+    hal_instance *const *list = hal_registry_linked(&n);
+    for (size_t i = 0; i < n; i++)
+        if (strcmp(list[i]->name, name) == 0) {
+            *out = list[i];
+            return HAL_OK;
+        }
+    char dir[448], path[512];
+    if (hal_path_module_dir(dir, sizeof dir, err, errlen) != 0)
+        return HAL_ENOENT;
+    if ((size_t)snprintf(path, sizeof path, "%s/hal_%s.so", dir, name) >= sizeof path) {
+        snprintf(err, errlen, "module path %s/hal_%s.so too long", dir, name);
+        return HAL_ENOENT;
+    }
+    int rc = hal_module_load(path, name, out, err, errlen);
+    if (rc == HAL_ENOENT)
+        snprintf(err, errlen, "no HAL instance '%s' is linked in, and there is no module %s "
+                 "(module directory: $MODICAS_HAL_DIR, else <exe dir>/../lib/modicas)", name, path);
+    return rc;
+}
+
 hal_instance *hal_find(const char *name)
 {
-    if (!name)
-        return NULL;
-    for (hal_instance *const *p = hal_registry(); *p; p++)
-        if (strcmp((*p)->name, name) == 0)
-            return *p;
-    return NULL;
+    hal_instance *h;
+    return hal_lookup(name, &h, NULL, 0) == HAL_OK ? h : NULL;
 }
 
 const char *const *hal_names(void)
 {
     static const char *names[16];
-    int n = 0;
-    for (hal_instance *const *p = hal_registry(); *p && n < 15; p++)
-        names[n++] = (*p)->name;
-    names[n] = NULL;
+    size_t n, k = 0;
+    hal_instance *const *list = hal_registry_linked(&n);
+    for (size_t i = 0; i < n && k < 15; i++)
+        names[k++] = list[i]->name;
+    names[k] = NULL;
     return names;
 }
 
@@ -174,6 +218,8 @@ const char *hal_strerror(int status)
     case HAL_EIO: return "device input/output error";
     case HAL_ESTATE: return "HAL instance not open (or already open)";
     case HAL_ENODATA: return "no new data";
+    case HAL_ENOENT: return "no such HAL instance or module";
+    case HAL_EMODULE: return "the HAL module cannot be used";
     default: return "unknown HAL error";
     }
 }

@@ -32,7 +32,7 @@
 
 #include "hal.h"
 #include "hal_registry.h"
-#include "kin/pa10_kin.h"
+#include "pa10_kin.h"
 
 static const double ideal_limit_deg[HAL_NJ] = HAL_PA10_RANGE_DEG;
 /* the model's default tool (sim_hal/models/pa10_6c.xml), along the flange z [m] */
@@ -278,7 +278,4 @@ static hal_instance ideal_instance = {
     .opened = 0,
 };
 
-hal_instance *hal_ideal_instance(void)
-{
-    return &ideal_instance;
-}
+HAL_INSTANCE_REGISTER(ideal, ideal_instance);

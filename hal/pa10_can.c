@@ -1111,6 +1111,8 @@ static hal_instance pa10_instance = {
     .opened = 0,
 };
 
+HAL_INSTANCE_REGISTER(pa10_can, pa10_instance);
+
 hal_instance *hal_pa10_can_instance(void)
 {
     return &pa10_instance;

@@ -31,9 +31,11 @@ $(PA10SIM_ALIB): $(PA10SIM_AOBJ)
 	@mkdir -p $(@D)
 	$(AR) rcs $@ $^
 
-$(BIN)/pa10-sim: $(OBJ)/sim_hal/pa10-sim/main.o $(PA10SIM_LIB) $(ALL_LIBS)
+# pa10-sim links no MuJoCo: `--backend mujoco` loads the plant module, as
+# modicasd does (so the drives run in a VM or image without MuJoCo).
+$(BIN)/pa10-sim: $(OBJ)/sim_hal/pa10-sim/main.o $(PA10SIM_LIB) $(TARGET_LIBS) | $(HAL_MODULES) $(MODEL_FILES)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -o $@ $< $(PA10SIM_LIB) $(call LINK_ALL,$(ALL_LIBS))
+	$(CC) $(CFLAGS) -o $@ $< $(PA10SIM_LIB) $(call LINK_TARGET,$(TARGET_LIBS))
 
 $(BIN)/can_load: $(OBJ)/bench/can_load.o $(FW_LIB)
 	@mkdir -p $(@D)

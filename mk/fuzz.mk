@@ -21,18 +21,18 @@ FUZZ_CC    ?= clang
 FUZZ_TIME  ?= 60
 FUZZ_S     ?= 120
 FUZZ_FLAGS := -std=c11 -Wall -Wextra -Werror -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
-              -fno-omit-frame-pointer -D_GNU_SOURCE -Ifirmware -Ihal -Iproto -Isim_hal
+              -fno-omit-frame-pointer -D_GNU_SOURCE -Ifirmware -Ifirmware/kin -Ihal/include -Ihal -Iproto -Isim_hal
 FUZZ_NAMES := proto can_frames can_master scenario config
 
 FUZZ_KIN        := firmware/kin/kin_quat.c firmware/kin/kin_math.c
 FUZZ_SRC_proto  := firmware/comm/proto.c firmware/core/command.c $(FUZZ_KIN)
 FUZZ_CAN        := hal/can_pdo.c hal/can_sdo.c hal/can_cia402.c hal/can_fault.c hal/can_io.c \
-                   firmware/core/flagnames.c
+                   proto/flagnames.c
 FUZZ_SRC_can_frames := $(FUZZ_CAN)
 # the master (hal/pa10_can.c is #included by the harness: it reaches the
 # instance's data block) started against pa10-sim's virtual nodes on the
 # `ideal` plant
-FUZZ_SRC_can_master := $(FUZZ_CAN) hal/hal.c hal/hal_ideal.c \
+FUZZ_SRC_can_master := $(FUZZ_CAN) hal/hal.c hal/hal_registry.c hal/hal_path.c hal/hal_ideal.c \
                    $(filter-out sim_hal/pa10-sim/main.c,$(wildcard sim_hal/pa10-sim/*.c)) \
                    $(wildcard firmware/kin/*.c)
 FUZZ_DEP_can_master := hal/pa10_can.c
@@ -41,7 +41,7 @@ FUZZ_SRC_scenario := firmware/core/scenario.c firmware/comm/proto.c firmware/cor
 FUZZ_SRC_config := firmware/core/config.c firmware/core/numlist.c
 FUZZ_LIBS_config := -linih
 
-FUZZ_HDR := $(wildcard firmware/*/*.h hal/*.h proto/*.h proto/*.def sim_hal/pa10-sim/*.h)
+FUZZ_HDR := $(wildcard firmware/*/*.h hal/*.h hal/include/*.h proto/*.h proto/*.def sim_hal/pa10-sim/*.h)
 FUZZ_BINS := $(FUZZ_NAMES:%=$(BIN)/fuzz_%)
 
 # libFuzzer's options for every run; the time limit per input is generous

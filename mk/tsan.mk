@@ -55,18 +55,22 @@ TSAN_MODLIB   := $(TSANOBJ)/lib/libmodicas.a
 # ---- objects: the same flags as build/obj, plus TSan ---------------------------------
 $(TSANOBJ)/%.o: %.c
 	@mkdir -p $(@D)
-	$(CC) $(CPPFLAGS) $(CFLAGS) $(TSANFLAGS) $(SAN_OPT) -c $< -o $@
+	$(CC) $(CPPFLAGS) $(call inc_of,$<) $(CFLAGS) $(TSANFLAGS) $(SAN_OPT) -c $< -o $@
 
 $(TSANOBJ)/%.o: %.cpp
 	@mkdir -p $(@D)
-	$(CXX) $(CPPFLAGS) $(CXXFLAGS) $(TSANFLAGS) $(SAN_OPT) -c $< -o $@
+	$(CXX) $(CPPFLAGS) $(call inc_of,$<) $(CXXFLAGS) $(TSANFLAGS) $(SAN_OPT) -c $< -o $@
 
 $(TSANOBJ)/gen/modicas_dds.o: $(DDS_GEN_C) $(DDS_GEN_H)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) $(TSANFLAGS) $(SAN_OPT) -I$(DDS_GEN) -c $< -o $@
 
 $(TSANOBJ)/tests/%.o: CPPFLAGS += -DMODICAS_SOURCE_DIR=\"$(CURDIR)\"
-$(TSANOBJ)/sim_hal/%.o: CPPFLAGS += -DMODICAS_MODEL_PATH=\"$(CURDIR)/sim_hal/models/pa10_6c.xml\"
+# The TSan programs (the plant linked in) find the models beside them, as
+# every program does: build/tsan/share/modicas/models.
+$(TSANOBJ)/share/modicas/models/%: sim_hal/models/%
+	@mkdir -p $(@D)
+	cp $< $@
 $(TSANOBJ)/firmware/comm/comm_dds.o $(TSAN_MOD_OBJ) $(TSAN_CLI_OBJ) $(TSAN_TEST_OBJ): $(DDS_GEN_H)
 $(TSANOBJ)/firmware/comm/comm_dds.o: CPPFLAGS += -I$(DDS_GEN)
 $(TSAN_MOD_OBJ): CPPFLAGS += -I$(DDS_GEN) -Ihost_tools/lib
@@ -99,6 +103,7 @@ $(TSANBIN)/tsan_tests: $(TSAN_TEST_OBJ) $(TSAN_MODLIB) $(TSAN_LIBS)
 	  $(call LINK_ALL,$(TSAN_LIBS)) $(GTEST_LIBS)
 
 TSAN_PROGRAMS := $(TSANBIN)/tsan_tests $(TSANBIN)/modicasd $(TSANBIN)/modicas
+$(TSAN_PROGRAMS): | $(TSANOBJ)/share/modicas/models/pa10_6c.xml
 
 # ---- the step -----------------------------------------------------------------------------
 .PHONY: tsan

@@ -53,11 +53,13 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "hal_path.h"
+#include "hal_registry.h"
 #include "render_egl.h"
 
-#ifndef MODICAS_MODEL_PATH
-#define MODICAS_MODEL_PATH "sim_hal/models/pa10_6c.xml"
-#endif
+/* The model's file in the model directory (hal_path.h) when hal_options
+ * names none ([hal] model). */
+#define PLANT_MODEL_FILE "pa10_6c.xml"
 
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
@@ -640,11 +642,21 @@ static int plant_open(hal_instance *inst, const hal_options *opt)
     memset(s, 0, sizeof *s);
     s->fault_joint = -1;
     render_egl_init(&s->render);
-    const char *path = o->model_path ? o->model_path : MODICAS_MODEL_PATH;
-    char err[512] = "";
+    char deflt[512], err[512] = "";
+    const char *path = o->model_path;
+    if (!path) {
+        if (hal_path_model(PLANT_MODEL_FILE, deflt, sizeof deflt, err, sizeof err) != 0) {
+            fprintf(stderr, "mujoco plant: no model path: %s\n", err);
+            plant_free(s);
+            return HAL_EIO;
+        }
+        path = deflt;
+    }
     s->m = mj_loadXML(path, NULL, err, sizeof err);
     if (!s->m) {
-        fprintf(stderr, "mujoco plant: cannot load %s: %s\n", path, err);
+        fprintf(stderr, "mujoco plant: cannot load %s: %s%s\n", path, err,
+                o->model_path ? "" : " (the model directory: $MODICAS_MODEL_DIR, else "
+                                     "<exe dir>/../share/modicas/models; or [hal] model)");
         plant_free(s);
         return HAL_EIO;
     }
@@ -997,6 +1009,8 @@ static hal_instance plant_instance = {
     .data = &plant,
     .opened = 0,
 };
+
+HAL_INSTANCE_REGISTER(mujoco, plant_instance);
 
 hal_instance *hal_mujoco_instance(void)
 {

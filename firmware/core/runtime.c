@@ -8,7 +8,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "core/flagnames.h"
+#include "flagnames.h"
 #include "core/runtime_params.h"
 #include "fts/hpl_fts_config.h"
 

@@ -95,8 +95,16 @@ int bus_sim_open(bus_sim *b, const bus_sim_options *o, const fi_event *ev, int n
     b->log = log;
     b->log_user = log_user;
     b->opt = *o;
-    b->backend = hal_find(o->backend ? o->backend : "ideal");
-    if (!b->backend || !(b->backend->caps & HAL_CAP_SIM) || !(b->backend->caps & HAL_CAP_ROBOT)) {
+    /* ideal is linked in; mujoco is the plant module (hal_mujoco.so, the
+     * package modicas-sim), loaded here, at start-up. */
+    char why[512];
+    if (hal_lookup(o->backend ? o->backend : "ideal", &b->backend, why, sizeof why) != HAL_OK) {
+        snprintf(err, errlen, "backend '%s': %s%s", o->backend ? o->backend : "", why,
+                 o->backend && strcmp(o->backend, "mujoco") == 0
+                     ? " (the plant module is in the package modicas-sim)" : "");
+        return -1;
+    }
+    if (!(b->backend->caps & HAL_CAP_SIM) || !(b->backend->caps & HAL_CAP_ROBOT)) {
         snprintf(err, errlen, "backend '%s' is not a simulated plant (ideal, mujoco)",
                  o->backend ? o->backend : "");
         return -1;

@@ -60,17 +60,8 @@
         }                                                                           \
     } while (0)
 
-/* Only the instances this program has (no MuJoCo): hal.c's selector. */
-hal_instance *const *hal_registry(void)
-{
-    static hal_instance *list[3];
-    if (!list[0]) {
-        list[0] = hal_ideal_instance();
-        list[1] = hal_pa10_can_instance();
-        list[2] = NULL;
-    }
-    return list;
-}
+/* The instances this program has are the ones it is built from (pa10_can,
+ * ideal): they register themselves (hal_registry.h); no MuJoCo. */
 
 /* ---- the bus: virtual nodes at start-up, the fuzzer afterwards ---------------------------- */
 

@@ -17,7 +17,7 @@ extern "C" {
 #include "can_pdo.h"
 #include "can_profile.h"
 #include "hal.h"
-#include "hal_registry.h"
+#include "pa10_can.h"
 }
 
 namespace {

@@ -9,7 +9,7 @@
 #include <cstring>
 
 extern "C" {
-#include "core/flagnames.h"
+#include "flagnames.h"
 #include "core/numlist.h"
 #include "control/safety.h"
 #include "core/runtime.h"

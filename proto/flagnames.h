@@ -2,7 +2,9 @@
  * flagnames.h - the text of a set of flags: the names of the bits that are
  * set, joined by '|' ("DRIVE|SAFETY", "bus-off|no-ack"), "none" if none of
  * the named bits is set. The runtime's faults (runtime_fault_string) and
- * the CAN bus events (hal/can_fault.c) are written with it.
+ * the CAN bus events (hal/can_fault.c) are written with it. A leaf of proto/
+ * (it includes nothing of firmware/ or hal/): the firmware, the HAL drivers
+ * and the hosts may all use it.
  *
  * Pure: no allocation, no global state; safe in the cycle (snprintf only).
  */

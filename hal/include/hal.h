@@ -31,6 +31,7 @@
 #ifndef MODICAS_HAL_H
 #define MODICAS_HAL_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #ifdef __cplusplus
@@ -52,7 +53,9 @@ enum hal_status {
     HAL_EINVAL = -2,    /* bad argument (non-finite, out of range, bad name) */
     HAL_EIO = -3,       /* the device failed (bus error, model failed to load) */
     HAL_ESTATE = -4,    /* not opened / already opened */
-    HAL_ENODATA = -5    /* nothing new this cycle (not an error by itself) */
+    HAL_ENODATA = -5,   /* nothing new this cycle (not an error by itself) */
+    HAL_ENOENT = -6,    /* no such instance: none linked, no module file hal_<name>.so */
+    HAL_EMODULE = -7    /* the module file is there but unusable (hal_registry.h) */
 };
 
 /* ---- Robot arm ------------------------------------------------------------ */
@@ -205,9 +208,18 @@ typedef struct hal_instance {
 
 /* ---- Selector ------------------------------------------------------------------ */
 
-/* Finds an instance by name. Returns it or NULL. */
+/* Finds an instance by name: among the instances linked into the program
+ * (hal_registry.h), else in the loadable module hal_<name>.so of the module
+ * directory (hal_path.h: $MODICAS_HAL_DIR, else <exe dir>/../lib/modicas),
+ * which it loads. HAL_OK with *out; HAL_EINVAL (not a name: [a-z0-9_],
+ * 1..31 chars), HAL_ENOENT (neither linked nor a module file), HAL_EMODULE
+ * (the module does not load: why in err, e.g. a missing library). err may
+ * be NULL. Not real-time (it may dlopen); the cycle uses the pointer. */
+int hal_lookup(const char *name, hal_instance **out, char *err, size_t errlen);
+/* hal_lookup without the reason: the instance or NULL. */
 hal_instance *hal_find(const char *name);
-/* Names of all instances, NULL-terminated (for --help). */
+/* Names of the instances linked into the program, NULL-terminated (for
+ * --help; modules are not listed: they are found by name). */
 const char *const *hal_names(void);
 /* Writes one warning line per service the instance lacks into buf
  * (for the selector's "not supported" warning); returns the count. */
