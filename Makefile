@@ -290,6 +290,6 @@ $(ASANOBJ)/%.o: %.cpp
 # read). Every program finds the models beside it (build/share/modicas/models).
 all: $(PROGRAMS) $(HAL_MODULES) $(MODEL_FILES)
 bench-run: $(BENCH_STEPS)
-$(PROGRAMS) $(TEST_BINS): | $(MODEL_FILES)
+$(PROGRAMS): | $(MODEL_FILES)
 
 -include $(shell find $(BUILD) -name '*.d' 2>/dev/null)
