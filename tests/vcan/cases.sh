@@ -63,3 +63,24 @@ vcase fault_fts_silent "--lockstep --inject 'at 0.3 silent fts 0.2'" "--pace 1" 
    --final-q $HOME_Q --tol 0.01"
 vcase fault_identity "--lockstep --inject 'identity W3'" "" ptp.scn \
   "--exit 3 --log 'drive W3 \\(node 6\\): wrong identity: product code: 0x1018:02 is 0x000a1007, expected 0x000a1006'"
+
+# ---- through the SJA1000 driver: modicasd on can0, pa10-sim on can1 ---------------
+# Two emulated kvaser_pci boards on one QEMU CAN bus, 1 Mbit/s, classic CAN
+# (tests/vcan/kvaser.sh; DEVELOPERS.md, "CAN through the SJA1000 driver").
+# --link-stats: both controllers up and error-active, error counters 0, no
+# bus error or receive overrun; --lossless: no frame dropped, and each
+# controller received every frame the other sent.
+# QEMU's SJA1000 has no bus-off (no error counters, no ACK check): the
+# closest honest case is the master's controller leaving the bus during a
+# PTP (the driver puts it into reset mode, as the chip does itself at
+# bus-off) after 76 SYNCs: the first fault within 4 cycles of the last SYNC
+# that crossed (3 missing TPDOs + 1; or at once when a write finds the link
+# down), the brakes within 4 cycles and kept, servos off, RESET refused while it is off;
+# it comes back (driver restart: bit timing and mode programmed again) once
+# modicasd has ended, and kv_ptp runs after it on that restarted controller.
+KV_OFF_AFTER=76 kvcase kv_ctrl_off "--lockstep --priority 70" "--pace 1" ctrl_off.scn \
+  "--exit 1 --fault 'HAL_WRITE|DRIVE' --off-within 4 --brakes-within 4 --resets CMD-FAIL,CMD-FAIL \
+   --link-stats --log 'bus: frame could not be sent \\(errno 100\\)'"
+kvcase kv_ptp "--lockstep --priority 70 --inject 'at 0.3 drop-tpdo W3 2'" "--pace 1" ptp.scn \
+  "--exit 0 --no-fault --final-q $HOME_Q --tol 0.01 --cycles --missing-tpdo 6:2 --after-exit \
+   --link-stats --lossless"

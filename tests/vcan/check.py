@@ -10,6 +10,8 @@ status 0 if all hold, 1 otherwise.
            [--final-q DEG,..x6 --tol DEG] [--log REGEX]... [--cycles]
            [--after-exit] [--sync-period S] [--missing-tpdo NODE:N]
            [--fd] [--tpdo-node-gap NODE]
+           [--link-stats] [--lossless] [--off-within N] [--brakes-within N]
+           [--resets KIND,KIND...]
 
 Times are executive time [s] (tick x period). Fault NAMES as in
 firmware/core/runtime.h (DRIVE, DRIVE_WATCHDOG, HAL_READ, HAL_WRITE, FTS,
@@ -120,6 +122,17 @@ def main(argv=None):
     ap.add_argument("--missing-tpdo", action="append", default=[], help="NODE:N TPDOs of NODE missing")
     ap.add_argument("--fd", action="store_true", help="PDOs are CAN FD frames (group RPDO)")
     ap.add_argument("--period", type=float, default=0.004)
+    # the cases through the SJA1000 driver (tests/vcan/kvaser.sh)
+    ap.add_argument("--link-stats", action="store_true",
+                    help="can0/can1 up, error-active, error counters 0, no bus error or overrun")
+    ap.add_argument("--lossless", action="store_true",
+                    help="no frame dropped; each controller received every frame the other sent")
+    ap.add_argument("--off-within", type=int,
+                    help="first fault at most N cycles after the last SYNC sent before "
+                         "the master's controller went off the bus (off_t, candump.log)")
+    ap.add_argument("--brakes-within", type=int,
+                    help="brakes applied at most N cycles after the first fault, until a RESET is accepted")
+    ap.add_argument("--resets", help="the kinds of the RESET acknowledgements in order (CMD-FAIL,CMD-FAIL)")
     a = ap.parse_args(argv)
 
     d = a.dir
@@ -210,6 +223,10 @@ def main(argv=None):
 
     if a.cycles or a.after_exit or a.sync_period or a.missing_tpdo or a.fd:
         check_bus(a, frames, tel)
+    if a.link_stats or a.lossless:
+        check_links(a, d)
+    if a.off_within is not None or a.brakes_within is not None or a.resets:
+        check_off(a, d, tel, acks)
 
     print("%s: %s" % (os.path.basename(d.rstrip("/")), "PASS" if not failures else "FAIL (%d)" % len(failures)))
     return 0 if not failures else 1
@@ -295,6 +312,106 @@ def check_bus(a, frames, tel):
                 last_hb[f[1]] = f[4][:2]
         ok(len(last_hb) == 7 and set(last_hb.values()) == {"7F"},
            "every node's last heartbeat says pre-operational (%s)" % sorted(last_hb.items()))
+
+
+def read_link(path):
+    """One interface of `ip -j -details -statistics link show`: (operstate,
+    state, berr (tx, rx), bitrate, xstats dict, stats64 {'rx': {...}, 'tx': {...}})."""
+    import json
+    with open(path) as f:
+        j = json.load(f)[0]
+    info = j.get("linkinfo", {})
+    data = info.get("info_data", {})
+    berr = data.get("berr_counter", {})
+    return (j.get("operstate"), data.get("state"), (berr.get("tx"), berr.get("rx")),
+            data.get("bittiming", {}).get("bitrate"), info.get("info_xstats", {}),
+            j.get("stats64", j.get("stats", {})))
+
+
+def check_links(a, d):
+    links = {}
+    for k in (0, 1):
+        for when in ("before", "after"):
+            p = os.path.join(d, "link%d.%s.json" % (k, when))
+            if not ok(os.path.exists(p), "can%d statistics %s the case" % (k, when)):
+                return
+            links[k, when] = read_link(p)
+    delta = {}
+    for k in (0, 1):
+        oper, state, berr, rate, xs, st = links[k, "after"]
+        _, _, _, _, xs0, st0 = links[k, "before"]
+        ok(oper == "UP" and state == "ERROR-ACTIVE" and berr == (0, 0),
+           "can%d: %s, %s, error counters tx %s rx %s (expected UP, ERROR-ACTIVE, 0, 0)"
+           % (k, oper, state, berr[0], berr[1]))
+        ok(rate == 1000000, "can%d: bit rate %s (expected 1000000)" % (k, rate))
+        xd = {n: xs.get(n, 0) - xs0.get(n, 0) for n in xs}
+        ok(len(xd) > 0 and all(v == 0 for v in xd.values()),
+           "can%d: no restart, bus error, lost arbitration, warning, error-passive or bus-off (%s)"
+           % (k, " ".join("%s %d" % kv for kv in sorted(xd.items()))))
+        for dirn in ("rx", "tx"):
+            cur, old = st.get(dirn, {}), st0.get(dirn, {})
+            for n in cur:
+                delta[k, dirn, n] = cur[n] - old.get(n, 0)
+        # dropped: frames that arrived while the link went down count here
+        # (kv_ctrl_off); a case that keeps the links up asks --lossless
+        errs = ("errors", "over_errors", "fifo_errors", "missed", "carrier_errors", "aborted_errors")
+        if a.lossless:
+            errs += ("dropped",)
+        bad = {"%s_%s" % (dn, n): v for (kk, dn, n), v in delta.items() if kk == k and n in errs}
+        ok(all(v == 0 for v in bad.values()),
+           "can%d: no receive/transmit error or overrun%s (%s)"
+           % (k, ", no drop" if a.lossless else "",
+              " ".join("%s %d" % kv for kv in sorted(bad.items())) or "none reported"))
+    if a.lossless:
+        for s_, r_ in ((0, 1), (1, 0)):
+            tx, rx = delta.get((s_, "tx", "packets"), 0), delta.get((r_, "rx", "packets"), 0)
+            ok(tx > 0 and tx == rx, "can%d sent %d frames, can%d received %d" % (s_, tx, r_, rx))
+
+
+def check_off(a, d, tel, acks):
+    first = next((i for i, r in enumerate(tel) if r["faults"]), None)
+    if a.off_within is not None:
+        # off_t: before and after `ip link set can0 down`; on_t: before and
+        # after `ip link set can0 up` (wall clock, as candump's stamps)
+        try:
+            t_off = [float(x) for x in open(os.path.join(d, "off_t")).read().split()]
+            t_on = [float(x) for x in open(os.path.join(d, "on_t")).read().split()]
+        except (OSError, ValueError):
+            t_off = t_on = []
+        if not ok(len(t_off) == 2 and len(t_on) == 2,
+                  "the controller went off the bus and came back (off_t, on_t)"):
+            return
+        print("  info  ip link set can0 down took %.3f s, up %.3f s, off for %.3f s"
+              % (t_off[1] - t_off[0], t_on[1] - t_on[0], t_on[1] - t_off[0]))
+        # can0's capture: a SYNC is there once the driver has echoed it,
+        # i.e. once it was sent (QEMU put it into can1's FIFO at once)
+        frames = read_candump(os.path.join(d, "candump.log"))
+        syncs = [f for f in frames if not f[5] and f[1] == 0x080]
+        before = sum(1 for f in syncs if f[0] < t_off[1])
+        ok(before == len(syncs), "no SYNC sent once can0 was down (%d after)" % (len(syncs) - before))
+        # SYNC k (0: the start-up one) is sent by cycle k-1: the first cycle
+        # whose SYNC did not cross is cycle `before - 1`
+        off_cycle = before - 1
+        if ok(first is not None, "a fault was raised"):
+            lag = first - off_cycle
+            ok(0 <= lag <= a.off_within,
+               "first fault in cycle %d, %d cycles after the controller went off (cycle %d; limit %d)"
+               % (first, lag, off_cycle, a.off_within))
+    reset_ok = [x for x in acks if x["cmd"] == "RESET" and x["kind"] == "CMD-DONE"]
+    if a.brakes_within is not None and first is not None:
+        j = next((i for i in range(first, len(tel)) if tel[i]["brakes"] == 0), None)
+        if ok(j is not None and j - first <= a.brakes_within,
+              "brakes applied %s cycles after the fault (limit %d)"
+              % ("no" if j is None else j - first, a.brakes_within)):
+            t_end = reset_ok[0]["t"] if reset_ok else float("inf")
+            held = [r for r in tel[j:] if r["t"] < t_end - 1e-9]
+            ok(all(r["brakes"] == 0 and r["state"] != SYS_RUNNING and r["servo"] == 0 for r in held[1:]),
+               "brakes applied, servos off and RUNNING left in all %d cycles %s"
+               % (len(held), "until the accepted RESET" if reset_ok else "to the end"))
+    if a.resets:
+        want = a.resets.split(",")
+        got = [x["kind"] for x in acks if x["cmd"] == "RESET"]
+        ok(got == want, "RESET acknowledgements %s (expected %s)" % (",".join(got), ",".join(want)))
 
 
 def batch(path):

@@ -18,6 +18,7 @@ if ! { modprobe vcan && ip link add dev vcan0 type vcan && ip link set up vcan0;
 fi
 echo "in_vm.sh: $(ip -br link show vcan0)"
 source tests/vcan/lib.sh
+source tests/vcan/kvaser.sh
 case "$mode" in
   test) source tests/vcan/cases.sh; vcan_finish ;;
   bench) source tests/vcan/bench.sh ;;

@@ -14,6 +14,11 @@
 # space-separated) limits the run to those cases.
 
 VCAN_RATE=250
+# The interfaces of a case: modicasd's (VCAN_IF) and pa10-sim's (VCAN_SIM_IF);
+# one vcan0 for the vcan cases, can0 and can1 (two emulated SJA1000 on one
+# bus) for the kvaser cases (kvcase, tests/vcan/kvaser.sh).
+VCAN_IF=vcan0
+VCAN_SIM_IF=vcan0
 VCAN_LIST=/tmp/vcan/checks.list
 VCAN_BROKEN=""
 mkdir -p /tmp/vcan
@@ -34,7 +39,7 @@ vcan_start_sim() { # DIR ARGS...: pa10-sim in the background, sets SIM_PID
   local dir=$1; shift
   rm -f "$dir/ready"
   # exec: $! is pa10-sim itself, not a shell around it
-  eval "exec $build/bin/pa10-sim --can vcan0 -v --ready $dir/ready $*" 2> "$dir/sim.log" &
+  eval "exec $build/bin/pa10-sim --can $VCAN_SIM_IF -v --ready $dir/ready $*" 2> "$dir/sim.log" &
   SIM_PID=$!
   for _ in $(seq 1 400); do
     [ -f "$dir/ready" ] && return 0
@@ -46,22 +51,31 @@ vcan_start_sim() { # DIR ARGS...: pa10-sim in the background, sets SIM_PID
   return 1
 }
 
+# VCAN_HOOK (kvaser.sh): a function called as HOOK begin|run|end DIR before
+# the capture starts, before modicasd starts and after everything stopped.
+vcan_hook() {
+  [ -z "${VCAN_HOOK:-}" ] || "$VCAN_HOOK" "$@"
+}
+
 vcase() {
   local name=$1 simargs=$2 mdargs=$3 scn=$4 checkargs=$5
   vcan_wanted "$name" || return 0
   local dir="/tmp/vcan/$name"
   rm -rf "$dir"
   mkdir -p "$dir"
+  vcan_hook begin "$dir"
   local t0; t0=$(date +%s.%N)
-  candump -L -r 8388608 "vcan0,0:0,#FFFFFFFF" > "$dir/candump.log" 2>/dev/null &
+  candump -L -r 8388608 "$VCAN_IF,0:0,#FFFFFFFF" > "$dir/candump.log" 2>/dev/null &
   local cd=$!
   if ! vcan_start_sim "$dir" "$simargs"; then
     vcan_stop "$cd"
+    vcan_hook end "$dir"
     VCAN_BROKEN="$VCAN_BROKEN $name"
     return 0
   fi
   local t_sim; t_sim=$(date +%s.%N)
-  eval "timeout 120 $build/bin/modicasd --hal pa10_can --can vcan0,lockstep --clock sim \
+  vcan_hook run "$dir"
+  eval "timeout 120 $build/bin/modicasd --hal pa10_can --can $VCAN_IF,lockstep --clock sim \
         --rate $VCAN_RATE --scenario tests/vcan/scn/$scn --telemetry-out $dir/tel.csv \
         --ack-log $dir/acks.log $mdargs" 2> "$dir/modicasd.err"
   echo $? > "$dir/rc"
@@ -69,12 +83,13 @@ vcase() {
   sleep 0.35 # heartbeats after EXIT belong to the capture
   vcan_stop "$SIM_PID"
   vcan_stop "$cd"
+  vcan_hook end "$dir"
   printf '%s %s --period %s %s\n' "$name" "$dir" "$(awk "BEGIN{print 1/$VCAN_RATE}")" \
     "$checkargs" >> "$VCAN_LIST"
   printf '== vcan case %s: modicasd exit %s, %.1f s (pa10-sim up %.1f, modicasd %.1f)\n' \
     "$name" "$(cat "$dir/rc")" "$(awk "BEGIN{print $(date +%s.%N) - $t0}")" \
     "$(awk "BEGIN{print $t_sim - $t0}")" "$(awk "BEGIN{print $t_md - $t_sim}")"
-  grep -h "^pa10_can: vcan0" "$dir/modicasd.err" | sed 's/^/  /'
+  grep -h "^pa10_can: $VCAN_IF" "$dir/modicasd.err" | sed 's/^/  /'
 }
 
 # vcase_host NAME 'PA10-SIM ARGS' 'MODICASD ARGS' HOST_SCRIPT 'CHECK ARGS'
@@ -128,7 +143,8 @@ vcan_finish() {
   case "$verdict" in FAIL*) failed=${verdict#*: } ;; esac
   while read -r name dir _; do
     mkdir -p "$out/cases/$name"
-    cp "$dir/rc" "$dir/sim.log" "$dir/modicasd.err" "$dir/acks.log" "$out/cases/$name/" 2>/dev/null
+    cp "$dir/rc" "$dir/sim.log" "$dir/modicasd.err" "$dir/acks.log" "$dir"/link*.json \
+      "$dir/off_t" "$dir/on_t" "$out/cases/$name/" 2>/dev/null
     case " $failed " in
       *" $name "*)
         cp "$dir/candump.log" "$dir/tel.csv" "$out/cases/$name/" 2>/dev/null

@@ -54,8 +54,14 @@ t0=$(date +%s)
 # Through a pipe: QEMU opens the VM's console as a file on /proc/self/fd/1
 # and /proc/self/fd/2 and truncates it, which wiped a `make test > log`
 # that redirected to a file. A pipe cannot be truncated.
+# Two emulated Kvaser PCIcan boards (one SJA1000 each) on one virtual CAN
+# bus for the kvaser cases (tests/vcan/kvaser.sh): can0 and can1 in the VM.
+qemu_can=()
+if [ "$mode" = test ]; then
+  qemu_can=("--qemu-opts=-object can-bus,id=canbus0 -device kvaser_pci,canbus=canbus0 -device kvaser_pci,canbus=canbus0")
+fi
 timeout "${VCAN_VM_TIMEOUT:-900}" vng --run "$kernel" --disable-kvm --memory 1G --cpus 2 \
-  --rwdir="$out" \
+  --rwdir="$out" "${qemu_can[@]}" \
   --exec "VCAN_CASES='${VCAN_CASES:-}' bash $root/tests/vcan/in_vm.sh $mode $root $build $out" 2>&1 | cat
 rc=${PIPESTATUS[0]}
 t1=$(date +%s)
