@@ -52,18 +52,21 @@ kv_setup() { # once per boot: the driver, can0 and can1 up at KV_BITRATE
       "driver $(basename "$(readlink /sys/class/net/$i/device/driver)")"
   done
   dmesg | grep -o 'can[01]: setting BTR0=.*' | sed 's/^/kvaser: /'
-  # Both controllers' interrupts on CPU 0, the programs on CPU 1 (kvcase).
-  # QEMU's bus has no bit time: a frame is in the other controller's
-  # receive FIFO (64 bytes: 5 frames of 8 bytes) the moment it is written,
-  # and the next one follows when the sender's transmit interrupt has been
-  # handled. With the two interrupts on different vCPUs a sender ran on
-  # while the receiver's vCPU waited for the host (TCG, a loaded machine)
-  # and the FIFO overran (SDO answers lost at start-up); with both on one
-  # CPU the receive interrupt is handled before the next frame can be sent.
+  # Both controllers' interrupts and the case's programs (kvcase) on one
+  # CPU, CPU 1. QEMU's bus has no bit time: a frame is in the other
+  # controller's receive FIFO (64 bytes: 5 frames of 8 bytes) the moment it
+  # is written, and the next one follows once the sender's transmit
+  # interrupt has been handled. With the interrupts on different vCPUs a
+  # sender ran on while the receiver's vCPU waited for the host (TCG, a
+  # loaded machine) and the FIFO overran (SDO answers lost at start-up);
+  # with the interrupts on one vCPU and the programs on the other, every
+  # frame waited for that vCPU to be scheduled by the host (a cycle's 15
+  # frames took 100-600 ms, heartbeats came late). On one vCPU the
+  # interrupts are taken as the frames are written, as on vcan.
   for i in can0 can1; do
     local irq; irq=$(cat "/sys/class/net/$i/device/irq")
-    if ! echo 1 > "/proc/irq/$irq/smp_affinity"; then
-      echo "kvaser: could not route IRQ $irq ($i) to CPU 0"
+    if ! echo 2 > "/proc/irq/$irq/smp_affinity"; then
+      echo "kvaser: could not route IRQ $irq ($i) to CPU 1"
       return 1
     fi
     echo "kvaser: $i IRQ $irq on CPU $(cat "/proc/irq/$irq/smp_affinity_list")"
@@ -120,8 +123,8 @@ kvcase() {
     VCAN_BROKEN="$VCAN_BROKEN $1"
     return 0
   fi
-  # the case's programs (modicasd, pa10-sim, candump, ip) on CPU 1, the
-  # controllers' interrupts on CPU 0 (kv_setup)
+  # the case's programs (modicasd, pa10-sim, candump, ip) on CPU 1, with
+  # the controllers' interrupts (kv_setup)
   taskset -pc 1 $$ > /dev/null
   VCAN_IF=can0 VCAN_SIM_IF=can1 VCAN_HOOK=kv_hook
   vcase "$@"
