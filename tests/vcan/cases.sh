@@ -73,12 +73,14 @@ vcase fault_identity "--lockstep --inject 'identity W3'" "" ptp.scn \
 # QEMU's SJA1000 has no bus-off (no error counters, no ACK check): the
 # closest honest case is the master's controller leaving the bus during a
 # PTP (the driver puts it into reset mode, as the chip does itself at
-# bus-off) after 76 SYNCs: the first fault within 4 cycles of the last SYNC
+# bus-off) once 26 SYNCs have crossed (t = 0.1 s; the helper that watches
+# for them shares the busy CPU: it came at cycle 176 once, still inside
+# the PTP of about 225 cycles): the first fault within 4 cycles of the last SYNC
 # that crossed (3 missing TPDOs + 1; or at once when a write finds the link
 # down), the brakes within 4 cycles and kept, servos off, RESET refused while it is off;
 # it comes back (driver restart: bit timing and mode programmed again) once
 # modicasd has ended, and kv_ptp runs after it on that restarted controller.
-KV_OFF_AFTER=76 kvcase kv_ctrl_off "--lockstep --priority 70" "--pace 1" ctrl_off.scn \
+KV_OFF_AFTER=26 kvcase kv_ctrl_off "--lockstep --priority 70" "--pace 1" ctrl_off.scn \
   "--exit 1 --fault 'HAL_WRITE|DRIVE' --off-within 4 --brakes-within 4 --resets CMD-FAIL,CMD-FAIL \
    --link-stats --log 'bus: frame could not be sent \\(errno 100\\)'"
 kvcase kv_ptp "--lockstep --priority 70 --inject 'at 0.3 drop-tpdo W3 2'" "--pace 1" ptp.scn \
