@@ -113,7 +113,10 @@ static const char *nmt_state_text(uint16_t s)
 int can_fault_format(const can_fault_event *e, char *buf, size_t len)
 {
     char who[40];
-    if (e->node >= 1 && e->node <= CANP_NUM_DRIVES)
+    if (e->axis >= 1 && e->axis <= CANP_NUM_DRIVES)
+        snprintf(who, sizeof(who), "axis %s (node %u, axis %u)", can_node_name(e->axis), e->node,
+                 e->axis);
+    else if (e->node >= 1 && e->node <= CANP_NUM_DRIVES)
         snprintf(who, sizeof(who), "drive %s (node %u)", can_node_name(e->node), e->node);
     else if (e->node == CANP_NODE_FTS)
         snprintf(who, sizeof(who), "FT sensor (node %u)", e->node);

@@ -82,12 +82,14 @@ typedef struct {
     uint16_t code;          /* EMCY code, NMT state, ... */
     uint32_t detail;        /* cycles missed, ms since the last heartbeat, errno, ... */
     uint64_t cycle;         /* control cycle of the detection */
+    uint8_t axis;           /* multi-axis device: the axis 1..6 (joint axis-1); 0: none */
 } can_fault_event;
 
 const char *can_fault_cause_name(can_fault_cause c);
 /* Name of the node: "S1".."W3", "FT sensor", "bus", "node N". */
 const char *can_node_name(uint8_t node);
-/* One line: "drive E1 (node 3): EMCY 0x2310 continuous over-current". */
+/* One line: "drive E1 (node 3): EMCY 0x2310 continuous over-current";
+ * an axis of the multi-axis device: "axis E1 (node 1, axis 3): ...". */
 int can_fault_format(const can_fault_event *e, char *buf, size_t len);
 
 #ifdef __cplusplus

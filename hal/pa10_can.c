@@ -21,6 +21,12 @@
  * read, and a fault that clears itself would hide it. A drive that is in
  * FAULT gets one controlword with the fault reset bit after the clear.
  *
+ * The multi-axis profile (spec multi_axis): the six joints are the axes of
+ * one device, node 1. The six node_links stay (one per joint: feedback,
+ * freshness by each axis's own SYNC echo, latch, controlword); they share
+ * the node's heartbeat, NMT state and the one SDO script, and one TPDO
+ * fills all six.
+ *
  * Real-time: robot_read/write, fts_read never allocate or print and do not
  * block (MSG_DONTWAIT), except in the lockstep mode (pa10_can.h). open and
  * close print their diagnostics to stderr. Everything lives in one static
@@ -42,13 +48,14 @@
 _Static_assert(HAL_NJ == CANP_NUM_DRIVES, "one drive per joint");
 _Static_assert(HAL_WATCHDOG_CYCLES == CANP_WATCHDOG_CYCLES, "the PA10's 3 missed cycles");
 
-#define MAX_STEPS 48
+#define MAX_STEPS 160
 #define RX_BUDGET 256            /* frames taken per drain: a flood cannot stretch the cycle */
 
 /* ---- one CANopen node as the master sees it ---------------------------------------------- */
 
 typedef struct {
     uint8_t node;
+    uint8_t axis;                /* multi-axis device: 1..6; 0: a node of its own */
     canp_drive_tx fb;            /* the last fresh feedback (drives) */
     uint8_t fresh;               /* a TPDO answering the last SYNC arrived */
     uint8_t stale_seen;          /* a TPDO answering an older SYNC arrived */
@@ -113,6 +120,7 @@ typedef struct {
     int nlog, log_lost;
     pa10_can_stats stats;
     cfg_script script[CANP_NUM_NODES];
+    int nscripts;
 } pa10_data;
 
 static pa10_data pa10_state;
@@ -129,7 +137,8 @@ int pa10_can_parse_spec(const char *s, pa10_can_spec *out, char *err, size_t err
 {
     memset(out, 0, sizeof(*out));
     if (!s || !s[0]) {
-        snprintf(err, errlen, "no CAN interface given (--can IFACE[,fd][,lockstep])");
+        snprintf(err, errlen,
+                 "no CAN interface given (--can IFACE[,fd][,lockstep][,per_joint|,multi_axis])");
         return -1;
     }
     const char *comma = strchr(s, ',');
@@ -149,11 +158,22 @@ int pa10_can_parse_spec(const char *s, pa10_can_spec *out, char *err, size_t err
             out->fd = 1;
         else if (m == 8 && strncmp(opt, "lockstep", 8) == 0)
             out->lockstep = 1;
+        else if (m == 10 && strncmp(opt, "multi_axis", 10) == 0)
+            out->multi_axis = 1;
+        else if (m == 9 && strncmp(opt, "per_joint", 9) == 0)
+            out->multi_axis = 0;
         else {
-            snprintf(err, errlen, "unknown CAN option '%.*s' in '%s' (known: fd, lockstep)",
+            snprintf(err, errlen,
+                     "unknown CAN option '%.*s' in '%s' (known: fd, lockstep, per_joint, "
+                     "multi_axis)",
                      (int)m, opt, s);
             return -1;
         }
+    }
+    if (out->multi_axis && !out->fd) {
+        snprintf(err, errlen,
+                 "'%s': the multi_axis profile needs CAN FD (its PDOs are 48 bytes): add ,fd", s);
+        return -1;
     }
     return 0;
 }
@@ -181,6 +201,7 @@ static void latch(pa10_data *d, node_link *l, can_fault_cause cause, uint16_t co
         return;
     l->latch.cause = cause;
     l->latch.node = l->node;
+    l->latch.axis = l->axis;
     l->latch.code = code;
     l->latch.detail = detail;
     l->latch.cycle = d->cycle;
@@ -213,6 +234,8 @@ static int send_msg(pa10_data *d, const can_msg *m)
 
 static node_link *link_of(pa10_data *d, uint8_t node)
 {
+    if (d->spec.multi_axis && node >= 1 && node <= CANP_NUM_DRIVES)
+        return node == CANP_NODE_MAXIS ? &d->drive[0] : NULL;
     if (node >= 1 && node <= CANP_NUM_DRIVES)
         return &d->drive[node - 1];
     if (node == CANP_NODE_FTS)
@@ -254,6 +277,24 @@ static void on_drive_tpdo(pa10_data *d, node_link *l, const can_msg *m)
         l->fresh = 1;
     } else {
         l->stale_seen = 1;
+    }
+}
+
+/* The multi-axis device's TPDO: six per-axis payloads, each fresh by its
+ * own SYNC echo (an axis that stopped updating shows as stale). */
+static void on_maxis_tpdo(pa10_data *d, const can_msg *m)
+{
+    if (m->len != CANP_GROUP_RPDO_LEN) {
+        d->stats.rx_other++;
+        return;
+    }
+    for (int j = 0; j < CANP_NUM_DRIVES; j++) {
+        can_msg one;
+        memset(&one, 0, sizeof(one));
+        one.id = m->id;
+        one.len = CANP_DRIVE_PDO_LEN;
+        memcpy(one.data, m->data + CANP_DRIVE_PDO_LEN * j, CANP_DRIVE_PDO_LEN);
+        on_drive_tpdo(d, &d->drive[j], &one);
     }
 }
 
@@ -328,6 +369,8 @@ static void dispatch(pa10_data *d, const can_msg *m)
     case CANP_COB_TPDO1:
         if (l == &d->fts)
             on_fts_tpdo(d, 1, m);
+        else if (d->spec.multi_axis)
+            on_maxis_tpdo(d, m);
         else
             on_drive_tpdo(d, l, m);
         return;
@@ -341,21 +384,37 @@ static void dispatch(pa10_data *d, const can_msg *m)
         uint16_t code;
         uint8_t reg, detail;
         if (canp_parse_emcy(m, &code, &reg, &detail) == 0 && code != CANP_EMCY_NONE) {
-            l->emcy_pending = 1;
-            l->emcy_code = code;
+            if (l != &d->fts && d->spec.multi_axis) {
+                /* the device names the axis; 0 (or nonsense): the whole device */
+                uint8_t axis = m->data[CANP_EMCY_AXIS_BYTE];
+                for (int j = 0; j < CANP_NUM_DRIVES; j++)
+                    if (axis == 0 || axis > CANP_NUM_DRIVES || axis == j + 1) {
+                        d->drive[j].emcy_pending = 1;
+                        d->drive[j].emcy_code = code;
+                    }
+            } else {
+                l->emcy_pending = 1;
+                l->emcy_code = code;
+            }
         }
         return;
     }
-    case CANP_COB_HEARTBEAT:
+    case CANP_COB_HEARTBEAT: {
         if (m->len < 1)
             return;
-        l->nmt = m->data[0];
-        if (l->nmt == CANP_NMT_BOOTUP)
-            l->booted = 1;
-        else
-            l->hb_seen = 1;
-        l->hb_ns = now_ns(d);
+        /* the multi-axis device's heartbeat is every axis's */
+        int n = (l != &d->fts && d->spec.multi_axis) ? CANP_NUM_DRIVES : 1;
+        uint64_t t = now_ns(d);
+        for (int k = 0; k < n; k++, l++) {
+            l->nmt = m->data[0];
+            if (l->nmt == CANP_NMT_BOOTUP)
+                l->booted = 1;
+            else
+                l->hb_seen = 1;
+            l->hb_ns = t;
+        }
         return;
+    }
     case CANP_COB_SDO_TX:
         if (can_sdo_decode_response(m->data, m->len, &l->sdo_rsp) == 0)
             l->sdo_have = 1;
@@ -516,8 +575,10 @@ static int send_cycle(pa10_data *d, const hal_robot_command *c)
     }
     can_msg m;
     if (d->spec.fd) {
+        /* per joint: the group RPDO 0x200 that every drive maps its slot
+         * of; multi-axis: the device's own RPDO1 with the same six slots */
         memset(&m, 0, sizeof(m));
-        m.id = CANP_COB_RPDO_GROUP;
+        m.id = d->spec.multi_axis ? CANP_COB_RPDO1 + CANP_NODE_MAXIS : CANP_COB_RPDO_GROUP;
         m.len = CANP_GROUP_RPDO_LEN;
         m.flags = CAN_MSG_FD | CAN_MSG_BRS;
         for (int j = 0; j < CANP_NUM_DRIVES; j++)
@@ -663,10 +724,36 @@ static void common_steps(pa10_data *d, cfg_script *sc, uint32_t type, uint32_t p
          "communication cycle period");
 }
 
-static void build_drive_script(pa10_data *d, int j, cfg_script *sc)
+/* Joint j's drive objects: a drive's own (axis 0) or axis `axis` of the
+ * multi-axis device (index + axis x 0x800). */
+static void axis_steps(pa10_data *d, cfg_script *sc, int j, int axis)
 {
     static const double lim_deg[CANP_NUM_DRIVES] = CANP_LIMIT_DEG;
     static const double vmax_deg[CANP_NUM_DRIVES] = CANP_VMAX_DEG_S;
+#define AX(idx) CANP_AXIS_OBJ(idx, axis)
+    step(sc, STEP_WRITE, AX(CANP_OD_MODES), 0, 1, CANP_MODE_CSV, 0, NULL,
+         "mode of operation (cyclic synchronous velocity)");
+    step(sc, STEP_CHECK, AX(CANP_OD_MODES_DISPLAY), 0, 1, CANP_MODE_CSV, 0xFFu, NULL,
+         "mode of operation display");
+    double lim = lim_deg[j] * M_PI / 180.0;
+    step(sc, STEP_WRITE, AX(CANP_OD_SW_POSITION_LIMIT), 1, 4, (uint32_t)canp_rad_to_pos(-lim), 0,
+         NULL, "software position limit (min)");
+    step(sc, STEP_WRITE, AX(CANP_OD_SW_POSITION_LIMIT), 2, 4, (uint32_t)canp_rad_to_pos(lim), 0,
+         NULL, "software position limit (max)");
+    step(sc, STEP_WRITE, AX(CANP_OD_MAX_PROFILE_VELOCITY), 0, 4,
+         (uint32_t)canp_rads_to_vel(vmax_deg[j] * M_PI / 180.0), 0, NULL, "max velocity");
+    step(sc, STEP_WRITE, AX(CANP_OD_WATCHDOG_CYCLES), 0, 1, CANP_WATCHDOG_CYCLES, 0, NULL,
+         "watchdog cycles");
+    step(sc, STEP_STORE, AX(CANP_OD_STATUSWORD), 0, 2, 0, 0, &d->init_sw[j], "statusword");
+    step(sc, STEP_STORE, AX(CANP_OD_POSITION_ACTUAL), 0, 4, 0, 0, &d->init_pos[j],
+         "position actual");
+    step(sc, STEP_STORE, AX(CANP_OD_VELOCITY_ACTUAL), 0, 4, 0, 0, &d->init_vel[j],
+         "velocity actual");
+#undef AX
+}
+
+static void build_drive_script(pa10_data *d, int j, cfg_script *sc)
+{
     uint8_t node = CANP_NODE_DRIVE(j);
     sc->link = &d->drive[j];
     sc->n = sc->i = sc->waiting = 0;
@@ -696,22 +783,35 @@ static void build_drive_script(pa10_data *d, int j, cfg_script *sc)
                               CANP_MAP(CANP_OD_POSITION_ACTUAL, 0, 32),
                               CANP_MAP(CANP_OD_VELOCITY_SHORT, 0, 16) };
     map_pdo(sc, CANP_OD_TPDO1_COMM, CANP_OD_TPDO1_MAP, CANP_COB_TPDO1 + node, 1, tmap, 3);
-    step(sc, STEP_WRITE, CANP_OD_MODES, 0, 1, CANP_MODE_CSV, 0, NULL,
-         "mode of operation (cyclic synchronous velocity)");
-    step(sc, STEP_CHECK, CANP_OD_MODES_DISPLAY, 0, 1, CANP_MODE_CSV, 0xFFu, NULL,
-         "mode of operation display");
-    double lim = lim_deg[j] * M_PI / 180.0;
-    step(sc, STEP_WRITE, CANP_OD_SW_POSITION_LIMIT, 1, 4, (uint32_t)canp_rad_to_pos(-lim), 0, NULL,
-         "software position limit (min)");
-    step(sc, STEP_WRITE, CANP_OD_SW_POSITION_LIMIT, 2, 4, (uint32_t)canp_rad_to_pos(lim), 0, NULL,
-         "software position limit (max)");
-    step(sc, STEP_WRITE, CANP_OD_MAX_PROFILE_VELOCITY, 0, 4,
-         (uint32_t)canp_rads_to_vel(vmax_deg[j] * M_PI / 180.0), 0, NULL, "max velocity");
-    step(sc, STEP_WRITE, CANP_OD_WATCHDOG_CYCLES, 0, 1, CANP_WATCHDOG_CYCLES, 0, NULL,
-         "watchdog cycles");
-    step(sc, STEP_STORE, CANP_OD_STATUSWORD, 0, 2, 0, 0, &d->init_sw[j], "statusword");
-    step(sc, STEP_STORE, CANP_OD_POSITION_ACTUAL, 0, 4, 0, 0, &d->init_pos[j], "position actual");
-    step(sc, STEP_STORE, CANP_OD_VELOCITY_ACTUAL, 0, 4, 0, 0, &d->init_vel[j], "velocity actual");
+    axis_steps(d, sc, j, 0);
+}
+
+/* The multi-axis device (node 1): one script for all six axes; axis k's
+ * objects at +k x 0x800. */
+static void build_maxis_script(pa10_data *d, cfg_script *sc)
+{
+    sc->link = &d->drive[0];
+    sc->n = sc->i = sc->waiting = 0;
+    common_steps(d, sc, CANP_DRIVE_DEVICE_TYPE, CANP_MAXIS_PRODUCT, CANP_DRIVE_REVISION);
+    for (int k = 0; k < CANP_NUM_DRIVES; k++)
+        step(sc, STEP_CHECK, CANP_AXIS_OBJ(CANP_OD_AXIS_DEVICE_TYPE, k), 0, 4,
+             CANP_DRIVE_DEVICE_TYPE, 0xFFFFFFFFu, NULL, "device type of an axis");
+    uint32_t rmap[4 * CANP_NUM_DRIVES], tmap[3 * CANP_NUM_DRIVES];
+    for (int k = 0; k < CANP_NUM_DRIVES; k++) {
+        rmap[4 * k + 0] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_CONTROLWORD, k), 0, 16);
+        rmap[4 * k + 1] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_TARGET_VELOCITY, k), 0, 32);
+        rmap[4 * k + 2] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_PA10_COMMAND, k), 0, 8);
+        rmap[4 * k + 3] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_PA10_COUNTER, k), 0, 8);
+        tmap[3 * k + 0] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_STATUSWORD, k), 0, 16);
+        tmap[3 * k + 1] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_POSITION_ACTUAL, k), 0, 32);
+        tmap[3 * k + 2] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_VELOCITY_SHORT, k), 0, 16);
+    }
+    map_pdo(sc, CANP_OD_RPDO1_COMM, CANP_OD_RPDO1_MAP, CANP_COB_RPDO1 + CANP_NODE_MAXIS, 1, rmap,
+            4 * CANP_NUM_DRIVES);
+    map_pdo(sc, CANP_OD_TPDO1_COMM, CANP_OD_TPDO1_MAP, CANP_COB_TPDO1 + CANP_NODE_MAXIS, 1, tmap,
+            3 * CANP_NUM_DRIVES);
+    for (int k = 0; k < CANP_NUM_DRIVES; k++)
+        axis_steps(d, sc, k, k);
 }
 
 static void build_fts_script(pa10_data *d, cfg_script *sc)
@@ -753,7 +853,9 @@ static void build_fts_script(pa10_data *d, cfg_script *sc)
 
 static void who(const node_link *l, char *buf, size_t len)
 {
-    if (l->node >= 1 && l->node <= CANP_NUM_DRIVES)
+    if (l->axis)
+        snprintf(buf, len, "multi-axis device (node %u)", l->node);
+    else if (l->node >= 1 && l->node <= CANP_NUM_DRIVES)
         snprintf(buf, len, "drive %s (node %u)", can_node_name(l->node), l->node);
     else
         snprintf(buf, len, "FT sensor (node %u)", l->node);
@@ -886,6 +988,8 @@ static void report_missing(pa10_data *d, const char *what, int booted)
 {
     for (int k = 0; k <= CANP_NUM_DRIVES; k++) {
         node_link *l = k < CANP_NUM_DRIVES ? &d->drive[k] : &d->fts;
+        if (d->spec.multi_axis && k >= 1 && k < CANP_NUM_DRIVES)
+            continue; /* the device's axes share its messages */
         int ok = booted ? l->booted : (l->hb_seen && l->nmt == CANP_NMT_OPERATIONAL);
         if (!ok) {
             char w[40];
@@ -912,8 +1016,10 @@ static int pa10_open(hal_instance *inst, const hal_options *opt)
     }
     d->period = opt->control_period;
     d->period_us = (uint32_t)llround(opt->control_period * 1e6);
-    for (int j = 0; j < CANP_NUM_DRIVES; j++)
-        d->drive[j].node = CANP_NODE_DRIVE(j);
+    for (int j = 0; j < CANP_NUM_DRIVES; j++) {
+        d->drive[j].node = d->spec.multi_axis ? (uint8_t)CANP_NODE_MAXIS : CANP_NODE_DRIVE(j);
+        d->drive[j].axis = d->spec.multi_axis ? (uint8_t)(j + 1) : 0;
+    }
     d->fts.node = CANP_NODE_FTS;
 
     const can_port_filter filters[] = {
@@ -948,10 +1054,15 @@ static int pa10_open(hal_instance *inst, const hal_options *opt)
     }
 
     uint64_t t_boot = now_ns(d);
-    for (int j = 0; j < CANP_NUM_DRIVES; j++)
-        build_drive_script(d, j, &d->script[j]);
-    build_fts_script(d, &d->script[CANP_NUM_DRIVES]);
-    if (run_scripts(d, CANP_NUM_NODES) != 0) {
+    d->nscripts = 0;
+    if (d->spec.multi_axis) {
+        build_maxis_script(d, &d->script[d->nscripts++]);
+    } else {
+        for (int j = 0; j < CANP_NUM_DRIVES; j++)
+            build_drive_script(d, j, &d->script[d->nscripts++]);
+    }
+    build_fts_script(d, &d->script[d->nscripts++]);
+    if (run_scripts(d, d->nscripts) != 0) {
         can_port_close(&d->port);
         return HAL_EIO;
     }
@@ -970,7 +1081,7 @@ static int pa10_open(hal_instance *inst, const hal_options *opt)
 
     uint64_t t_sdo = now_ns(d);
     int transfers = 0;
-    for (int k = 0; k < CANP_NUM_NODES; k++)
+    for (int k = 0; k < d->nscripts; k++)
         transfers += d->script[k].n;
 
     /* NMT start; the heartbeats confirm it */
@@ -1015,11 +1126,12 @@ static int pa10_open(hal_instance *inst, const hal_options *opt)
     d->cycle = 0;
     d->t0_ns = now_ns(d);
     fprintf(stderr,
-            "pa10_can: %s: 7 nodes up in %.0f ms (boot-up %.0f ms, %d SDO transfers %.0f ms, "
-            "NMT start %.0f ms)%s%s\n",
-            d->spec.iface, (double)(d->t0_ns - t_start) * 1e-6, (double)(t_boot - t_start) * 1e-6,
+            "pa10_can: %s: %d nodes up in %.0f ms (boot-up %.0f ms, %d SDO transfers %.0f ms, "
+            "NMT start %.0f ms)%s%s%s\n",
+            d->spec.iface, d->nscripts, (double)(d->t0_ns - t_start) * 1e-6, (double)(t_boot - t_start) * 1e-6,
             transfers, (double)(t_sdo - t_boot) * 1e-6, (double)(d->t0_ns - t_sdo) * 1e-6,
-            d->spec.fd ? ", CAN FD" : "", d->spec.lockstep ? ", lockstep" : "");
+            d->spec.fd ? ", CAN FD" : "", d->spec.multi_axis ? ", multi-axis" : "",
+            d->spec.lockstep ? ", lockstep" : "");
     for (int k = 0; k <= CANP_NUM_DRIVES; k++) {
         node_link *l = k < CANP_NUM_DRIVES ? &d->drive[k] : &d->fts;
         if (l->hb_ns == 0)

@@ -8,9 +8,13 @@
  *
  * Selected with `--hal pa10_can --can SPEC` (or [hal] can = SPEC), where
  *
- *     SPEC = IFACE[,fd][,lockstep]
+ *     SPEC = IFACE[,fd][,lockstep][,per_joint|,multi_axis]
  *       fd        CAN FD: one 48-byte group RPDO, FD frames with bit-rate
  *                 switch for PDOs and SYNC (the interface needs MTU 72)
+ *       per_joint the profile: six single-axis drives, nodes 1..6 (default)
+ *       multi_axis the profile: one CiA 402 multi-axis device, node 1, axis k's
+ *                 objects at +k x 0x800; one 48-byte RPDO and one 48-byte
+ *                 TPDO per cycle for all six joints (needs fd)
  *       lockstep  for --clock sim against virtual drives: robot_read waits
  *                 (up to 250 ms) until every node has answered the last
  *                 SYNC, so that the run does not depend on how fast the
@@ -49,9 +53,11 @@ typedef struct {
     char iface[PA10_CAN_IFACE_LEN];
     uint8_t fd;
     uint8_t lockstep;
+    uint8_t multi_axis;
 } pa10_can_spec;
 
-/* Parses "IFACE[,fd][,lockstep]". 0, or -1 with a message. */
+/* Parses "IFACE[,fd][,lockstep][,per_joint|,multi_axis]". 0, or -1 with a
+ * message (multi_axis without fd is refused: its PDOs are 48 bytes). */
 int pa10_can_parse_spec(const char *s, pa10_can_spec *out, char *err, size_t errlen);
 
 typedef struct {

@@ -20,6 +20,16 @@
  * drive maps its own 8-byte slot, the rest as dummies), the FT node sends
  * one 16-byte TPDO1, and PDOs and SYNC are FD frames with bit-rate switch.
  *
+ * Multi-axis profile (CAN FD only, `--can IFACE,fd,multi_axis`): the six
+ * joints are the six axes of one CiA 402 multi-axis device, node 1 (the
+ * PA10's servo controller is one unit for all axes). Axis k's objects are
+ * the single-axis ones offset by k x 0x800 (CANP_AXIS_OBJ): CiA 402's rule
+ * for 0x6000..0x67FF, applied to the manufacturer objects 0x2000..0x2003 too.
+ * Per control cycle: RPDO1 0x201 (48 bytes: the six per-axis RPDO payloads
+ * in axis order), SYNC, TPDO1 0x181 (48 bytes: the six per-axis TPDO
+ * payloads), FT TPDO1 0x190 (16 bytes): 4 frames instead of 9 (FD) or 15.
+ * EMCY of the device: byte 4 names the axis (1..6; 0: the device).
+ *
  * Units on the wire: position [1 urad], target velocity [1 urad/s],
  * velocity actual (16 bit) [1 mrad/s], FT raw [counts] with per-channel
  * scale factors in object 0x2110 (REAL32, N or N m per count).
@@ -35,6 +45,13 @@
 #define CANP_NODE_DRIVE(j) ((uint8_t)((j) + 1))      /* joint 0..5 -> node 1..6 */
 #define CANP_NODE_FTS 16u
 #define CANP_NUM_NODES (CANP_NUM_DRIVES + 1)         /* six drives + the FT sensor */
+
+/* Multi-axis profile: one device for all six joints (axis k = joint k) */
+#define CANP_NODE_MAXIS 1u
+#define CANP_AXIS_OFFSET 0x800u
+#define CANP_AXIS_OBJ(idx, k) ((uint16_t)((idx) + CANP_AXIS_OFFSET * (unsigned)(k)))
+#define CANP_OD_AXIS_DEVICE_TYPE 0x67FFu   /* + k x 0x800: device type of axis k (CiA 402) */
+#define CANP_EMCY_AXIS_BYTE 4              /* EMCY byte naming the axis (1..6) */
 
 /* ---- COB-IDs (CiA 301 pre-defined connection set) ------------------------------ */
 
@@ -131,6 +148,7 @@ enum canp_nmt_state {
 #define CANP_DRIVE_DEVICE_TYPE 0x00020192u  /* CiA 402 (0x192), servo drive (0x02) */
 #define CANP_DRIVE_PRODUCT 0x000A1006u      /* "PA10-6" */
 #define CANP_DRIVE_REVISION 0x00010000u     /* major 1, minor 0: the master checks the major */
+#define CANP_MAXIS_PRODUCT 0x000A1060u      /* "PA10-6, six-axis servo controller" */
 #define CANP_FTS_DEVICE_TYPE 0x00000194u    /* CiA 404 measuring device */
 #define CANP_FTS_PRODUCT 0x000F7506u        /* "FT 6-axis" */
 #define CANP_FTS_REVISION 0x00010000u

@@ -31,12 +31,28 @@ static void say(bus_sim *b, const char *fmt, ...)
 
 static node_base *base_of(bus_sim *b, int k)
 {
-    return k < 6 ? &b->drive[k].base : &b->fts.base;
+    return k < 6 ? &b->drive[k].base : k == FI_NODE_DEV ? &b->dev.base : &b->fts.base;
+}
+
+/* Nodes on the bus: six drives and the FT sensor, or (multi-axis) the
+ * device and the FT sensor. */
+static int on_bus(const bus_sim *b, int k)
+{
+    if (b->opt.multi_axis)
+        return k == FI_NODE_DEV || k == FI_NODE_FTS;
+    return k < FI_NODE_DEV;
+}
+
+/* The node of the first drive (0x1006, the period): drive 0 or the device. */
+static node_base *first_base(bus_sim *b)
+{
+    return b->opt.multi_axis ? &b->dev.base : &b->drive[0].base;
 }
 
 static const char *name_of(int k)
 {
-    static const char *const n[BUS_SIM_NODES] = { "S1", "S2", "E1", "W1", "W2", "W3", "FT" };
+    static const char *const n[BUS_SIM_NODES] = { "S1", "S2", "E1", "W1", "W2", "W3", "FT",
+                                                  "device" };
     return (k >= 0 && k < BUS_SIM_NODES) ? n[k] : "bus";
 }
 
@@ -65,9 +81,18 @@ static int silent(const bus_sim *b, int k)
     return b->t < b->nf[k].silent_until;
 }
 
+/* A frame from drive k: in the multi-axis profile the device sends it, and
+ * a silent device or axis sends nothing. */
+static int quiet(const bus_sim *b, int k)
+{
+    if (b->opt.multi_axis && k < 6)
+        return silent(b, k) || silent(b, FI_NODE_DEV);
+    return silent(b, k);
+}
+
 static void push_from(bus_sim *b, int k, const can_msg *m)
 {
-    if (b->bus_off || silent(b, k))
+    if (b->bus_off || quiet(b, k))
         return;
     push(b, m);
 }
@@ -119,10 +144,39 @@ int bus_sim_open(bus_sim *b, const bus_sim_options *o, const fi_event *ev, int n
     for (int j = 0; j < 6; j++)
         drive_node_init(&b->drive[j], j, 1);
     fts_node_init(&b->fts, 1);
+    if (o->multi_axis) {
+        if (!o->fd_frames) {
+            snprintf(err, errlen, "the multi-axis profile needs CAN FD (--fd): its PDOs are 48 bytes");
+            hal_close(b->backend);
+            return -1;
+        }
+        drive_node *axes[MAXIS_AXES];
+        for (int j = 0; j < 6; j++)
+            axes[j] = &b->drive[j];
+        maxis_node_init(&b->dev, axes);
+    }
+    for (int i = 0; i < nev; i++) {
+        fi_event *e = &b->ev[i];
+        if (e->node == FI_NODE_DEV && !o->multi_axis) {
+            snprintf(err, errlen, "line %d: 'dev' (the multi-axis device) needs the multi-axis "
+                                  "profile (--multi-axis)",
+                     e->line);
+            hal_close(b->backend);
+            return -1;
+        }
+        /* multi-axis: the faults of a node, whichever joint they name, are the device's */
+        if (o->multi_axis && e->node >= 0 && e->node < 6 &&
+            (e->kind == FI_HB_STOP || e->kind == FI_DROP_TPDO || e->kind == FI_DELAY_TPDO ||
+             e->kind == FI_IDENTITY))
+            e->node = FI_NODE_DEV;
+    }
     for (int i = 0; i < nev; i++) {
         if (b->ev[i].kind != FI_IDENTITY)
             continue;
-        if (b->ev[i].node < 6) {
+        if (b->ev[i].node == FI_NODE_DEV) {
+            b->dev.wrong_identity = 1;
+            maxis_node_reset(&b->dev);
+        } else if (b->ev[i].node < 6) {
             b->drive[b->ev[i].node].wrong_identity = 1;
             drive_node_reset(&b->drive[b->ev[i].node]);
         } else {
@@ -177,7 +231,13 @@ static void apply_event(bus_sim *b, const fi_event *e, uint64_t now_ns)
         break;
     case FI_EMCY: {
         can_msg m;
-        if (k < 6) {
+        if (k == FI_NODE_DEV) {
+            /* the device as a whole: every axis in FAULT, one EMCY naming none */
+            for (int j = 0; j < 6; j++)
+                drive_node_fault(&b->drive[j], (uint16_t)e->code, 0, &m);
+            canp_emcy_msg(CANP_NODE_MAXIS, (uint16_t)e->code, b->drive[0].base.err_reg, 0, &m);
+            push_from(b, k, &m);
+        } else if (k < 6) {
             if (drive_node_fault(&b->drive[k], (uint16_t)e->code, 0, &m))
                 push_from(b, k, &m);
         } else {
@@ -273,7 +333,7 @@ static void release_delayed(bus_sim *b)
 
 static void on_sync(bus_sim *b, uint8_t counter, uint64_t now_ns)
 {
-    uint32_t us = b->drive[0].base.cycle_us;
+    uint32_t us = first_base(b)->cycle_us;
     if (us > 0)
         b->period = us * 1e-6;
     for (int i = 0; i < b->nev; i++) {
@@ -325,8 +385,19 @@ static void on_sync(bus_sim *b, uint8_t counter, uint64_t now_ns)
     release_delayed(b);
     for (int j = 0; j < 6; j++) {
         can_msg tp;
-        if (drive_node_report(&b->drive[j], st.q[j], st.qd[j], st.drive[j], b->opt.fd_frames, &tp))
+        if (b->opt.multi_axis) {
+            /* a silent axis keeps its last values and SYNC echo */
+            if (!silent(b, j))
+                drive_node_report(&b->drive[j], st.q[j], st.qd[j], st.drive[j], 0, &tp);
+        } else if (drive_node_report(&b->drive[j], st.q[j], st.qd[j], st.drive[j],
+                                     b->opt.fd_frames, &tp)) {
             route_tpdo(b, j, &tp);
+        }
+    }
+    if (b->opt.multi_axis) {
+        can_msg tp;
+        if (maxis_node_tpdo(&b->dev, b->opt.fd_frames, &tp))
+            route_tpdo(b, FI_NODE_DEV, &tp);
     }
     can_msg ft[2];
     int n = fts_node_sync(&b->fts, counter, &fs, fts_ok, b->opt.fd_frames, ft);
@@ -358,18 +429,21 @@ static void on_nmt(bus_sim *b, const can_msg *m, uint64_t now_ns)
     if (cmd == CANP_NMT_START && node == 0) {
         /* the master's start-up SYNC comes one period before its first
          * control cycle: so that drive time = the executive's time */
-        uint32_t us = b->drive[0].base.cycle_us;
+        uint32_t us = first_base(b)->cycle_us;
         if (us > 0)
             b->period = us * 1e-6;
         b->t = -b->period;
     }
     for (int k = 0; k < BUS_SIM_NODES; k++) {
+        if (!on_bus(b, k))
+            continue;
         node_base *nb = base_of(b, k);
         if (node != 0 && node != nb->id)
             continue;
         can_msg boot;
-        int booted = k < 6 ? drive_node_nmt(&b->drive[k], cmd, &boot)
-                           : fts_node_nmt(&b->fts, cmd, &boot);
+        int booted = k < 6              ? drive_node_nmt(&b->drive[k], cmd, &boot)
+                     : k == FI_NODE_DEV ? maxis_node_nmt(&b->dev, cmd, &boot)
+                                        : fts_node_nmt(&b->fts, cmd, &boot);
         if (booted)
             push_from(b, k, &boot);
         /* a state change shows in a heartbeat at once */
@@ -397,6 +471,8 @@ void bus_sim_rx(bus_sim *b, const can_msg *m, uint64_t now_ns)
     if ((id & 0x780u) == CANP_COB_SDO_RX) {
         uint8_t node = (uint8_t)(id & 0x7Fu);
         for (int k = 0; k < BUS_SIM_NODES; k++) {
+            if (!on_bus(b, k))
+                continue;
             node_base *nb = base_of(b, k);
             if (nb->id != node)
                 continue;
@@ -408,6 +484,22 @@ void bus_sim_rx(bus_sim *b, const can_msg *m, uint64_t now_ns)
                     b->next_hb_ns[k] = now_ns; /* heartbeat starts once configured */
             }
         }
+        return;
+    }
+    if (b->opt.multi_axis) {
+        node_pdo *p = &b->dev.base.rpdo;
+        if ((p->cob & CANP_COB_PDO_DISABLED) || (p->cob & 0x7FFu) != id || silent(b, FI_NODE_DEV))
+            return;
+        unsigned drop = 0;
+        for (int j = 0; j < 6; j++)
+            if (b->nf[j].drop_rpdo > 0) {
+                b->nf[j].drop_rpdo--;
+                b->stats.rpdos_dropped++;
+                drop |= 1u << j;
+            }
+        int n = maxis_node_rpdo(&b->dev, m, drop);
+        if (n > 0)
+            b->stats.rpdos += (uint64_t)n;
         return;
     }
     /* RPDOs: every drive whose RPDO has this COB-ID (one each, or the FD group) */
@@ -436,7 +528,7 @@ void bus_sim_tick(bus_sim *b, uint64_t now_ns)
     }
     for (int k = 0; k < BUS_SIM_NODES; k++) {
         node_base *nb = base_of(b, k);
-        if (nb->hb_ms == 0) {
+        if (!on_bus(b, k) || nb->hb_ms == 0) {
             b->next_hb_ns[k] = 0;
             continue;
         }

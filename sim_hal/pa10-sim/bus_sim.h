@@ -17,6 +17,11 @@
  * start (the master's start-up SYNC) on, so that the SYNC of the
  * controller's tick k comes at drive time k x period = its executive time.
  *
+ * The multi-axis profile (opt.multi_axis): the six drive_nodes are the axes
+ * of one device on node 1 (maxis_node.h); the bus then has two nodes, the
+ * device and the FT sensor. faults.h says how a fault line naming a joint
+ * applies to an axis or to the device.
+ *
  * Heartbeats run on the wall clock (liveness). Without --lockstep a drive
  * that could move (servo on, or brake released) also trips (EMCY 0x8250)
  * if no SYNC comes for sync_timeout of wall-clock time: the 3-cycle
@@ -35,12 +40,13 @@
 #include "faults.h"
 #include "fts_node.h"
 #include "hal.h"
+#include "maxis_node.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-#define BUS_SIM_NODES 7            /* drives 0..5, FT sensor 6 */
+#define BUS_SIM_NODES 8            /* drives 0..5, FT sensor 6, multi-axis device 7 */
 #define BUS_SIM_OUT_MAX 512
 #define BUS_SIM_DELAY_MAX 512
 
@@ -50,6 +56,8 @@ typedef struct {
     double q0[6];                  /* [rad] */
     uint64_t seed;
     int fd_frames;                 /* PDOs and SYNC answers as CAN FD frames */
+    int multi_axis;                /* the multi-axis profile: the six drives are the axes of
+                                      one device, node 1 (maxis_node.h); needs fd_frames */
     int lockstep;
     double sync_timeout;           /* [s] wall clock, 0: none */
 } bus_sim_options;
@@ -78,6 +86,7 @@ typedef struct {
     hal_instance *backend;
     drive_node drive[6];
     fts_node fts;
+    maxis_node dev;                /* multi-axis profile only */
     hal_hand hand;
     fi_event ev[FI_MAX];
     uint8_t ev_done[FI_MAX];

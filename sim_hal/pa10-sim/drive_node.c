@@ -67,6 +67,42 @@ static void app_defaults(drive_node *d)
     d->brake_applied = 1;
 }
 
+/* The drive's application objects, in its own dictionary (axis 0) or in a
+ * multi-axis device's at +axis x 0x800. */
+void drive_node_add_objects(drive_node *d, od_table *o, int axis)
+{
+#define AX(idx) CANP_AXIS_OBJ(idx, axis)
+    od_add(o, AX(CANP_OD_PA10_COMMAND), 0, OD_U8, OD_RW | OD_MAP, &d->pa10, 0, 3, NULL, "PA10 command");
+    od_add(o, AX(CANP_OD_PA10_COUNTER), 0, OD_U8, OD_RW | OD_MAP, &d->counter, 1, 0, NULL,
+           "set point counter");
+    od_add(o, AX(CANP_OD_VELOCITY_SHORT), 0, OD_I16, OD_R | OD_MAP, &d->vel16, 1, 0, NULL,
+           "velocity actual (16 bit)");
+    od_add(o, AX(CANP_OD_WATCHDOG_CYCLES), 0, OD_U8, OD_RW, &d->wd_cycles, 1, 100, NULL,
+           "watchdog cycles");
+    od_add(o, AX(CANP_OD_ERROR_CODE), 0, OD_U16, OD_R, &d->err_code, 1, 0, NULL, "error code");
+    od_add(o, AX(CANP_OD_CONTROLWORD), 0, OD_U16, OD_RW | OD_MAP, &d->cw, 1, 0, NULL, "controlword");
+    od_add(o, AX(CANP_OD_STATUSWORD), 0, OD_U16, OD_R | OD_MAP, &d->sw, 1, 0, NULL, "statusword");
+    od_add(o, AX(CANP_OD_MODES), 0, OD_I8, OD_RW, &d->mode, 1, 0, check_mode, "modes of operation");
+    od_add(o, AX(CANP_OD_MODES_DISPLAY), 0, OD_I8, OD_R, &d->mode_display, 1, 0, NULL,
+           "modes of operation display");
+    od_add(o, AX(CANP_OD_POSITION_ACTUAL), 0, OD_I32, OD_R | OD_MAP, &d->pos, 1, 0, NULL,
+           "position actual value");
+    od_add(o, AX(CANP_OD_VELOCITY_ACTUAL), 0, OD_I32, OD_R | OD_MAP, &d->vel, 1, 0, NULL,
+           "velocity actual value");
+    od_add(o, AX(CANP_OD_SW_POSITION_LIMIT), 0, OD_U8, OD_R, &d->lim_n, 1, 0, NULL, "highest sub-index");
+    od_add(o, AX(CANP_OD_SW_POSITION_LIMIT), 1, OD_I32, OD_RW, &d->lim[0], 1, 0, NULL,
+           "min position limit");
+    od_add(o, AX(CANP_OD_SW_POSITION_LIMIT), 2, OD_I32, OD_RW, &d->lim[1], 1, 0, NULL,
+           "max position limit");
+    od_add(o, AX(CANP_OD_MAX_PROFILE_VELOCITY), 0, OD_U32, OD_RW, &d->vmax, 1, 0, NULL,
+           "max profile velocity");
+    od_add(o, AX(CANP_OD_TARGET_VELOCITY), 0, OD_I32, OD_RW | OD_MAP, &d->target_vel, 1, 0, NULL,
+           "target velocity");
+    od_add(o, AX(CANP_OD_SUPPORTED_MODES), 0, OD_U32, OD_R, &d->supported_modes, 1, 0, NULL,
+           "supported drive modes");
+#undef AX
+}
+
 void drive_node_init(drive_node *d, int joint, int fd_capable)
 {
     memset(d, 0, sizeof(*d));
@@ -77,35 +113,7 @@ void drive_node_init(drive_node *d, int joint, int fd_capable)
     node_pdo r, t[2];
     pdo_defaults(d, &r, t);
     node_base_reset_comm(&d->base, &r, t);
-    od_table *o = &d->base.od;
-    od_add(o, CANP_OD_PA10_COMMAND, 0, OD_U8, OD_RW | OD_MAP, &d->pa10, 0, 3, NULL, "PA10 command");
-    od_add(o, CANP_OD_PA10_COUNTER, 0, OD_U8, OD_RW | OD_MAP, &d->counter, 1, 0, NULL,
-           "set point counter");
-    od_add(o, CANP_OD_VELOCITY_SHORT, 0, OD_I16, OD_R | OD_MAP, &d->vel16, 1, 0, NULL,
-           "velocity actual (16 bit)");
-    od_add(o, CANP_OD_WATCHDOG_CYCLES, 0, OD_U8, OD_RW, &d->wd_cycles, 1, 100, NULL,
-           "watchdog cycles");
-    od_add(o, CANP_OD_ERROR_CODE, 0, OD_U16, OD_R, &d->err_code, 1, 0, NULL, "error code");
-    od_add(o, CANP_OD_CONTROLWORD, 0, OD_U16, OD_RW | OD_MAP, &d->cw, 1, 0, NULL, "controlword");
-    od_add(o, CANP_OD_STATUSWORD, 0, OD_U16, OD_R | OD_MAP, &d->sw, 1, 0, NULL, "statusword");
-    od_add(o, CANP_OD_MODES, 0, OD_I8, OD_RW, &d->mode, 1, 0, check_mode, "modes of operation");
-    od_add(o, CANP_OD_MODES_DISPLAY, 0, OD_I8, OD_R, &d->mode_display, 1, 0, NULL,
-           "modes of operation display");
-    od_add(o, CANP_OD_POSITION_ACTUAL, 0, OD_I32, OD_R | OD_MAP, &d->pos, 1, 0, NULL,
-           "position actual value");
-    od_add(o, CANP_OD_VELOCITY_ACTUAL, 0, OD_I32, OD_R | OD_MAP, &d->vel, 1, 0, NULL,
-           "velocity actual value");
-    od_add(o, CANP_OD_SW_POSITION_LIMIT, 0, OD_U8, OD_R, &d->lim_n, 1, 0, NULL, "highest sub-index");
-    od_add(o, CANP_OD_SW_POSITION_LIMIT, 1, OD_I32, OD_RW, &d->lim[0], 1, 0, NULL,
-           "min position limit");
-    od_add(o, CANP_OD_SW_POSITION_LIMIT, 2, OD_I32, OD_RW, &d->lim[1], 1, 0, NULL,
-           "max position limit");
-    od_add(o, CANP_OD_MAX_PROFILE_VELOCITY, 0, OD_U32, OD_RW, &d->vmax, 1, 0, NULL,
-           "max profile velocity");
-    od_add(o, CANP_OD_TARGET_VELOCITY, 0, OD_I32, OD_RW | OD_MAP, &d->target_vel, 1, 0, NULL,
-           "target velocity");
-    od_add(o, CANP_OD_SUPPORTED_MODES, 0, OD_U32, OD_R, &d->supported_modes, 1, 0, NULL,
-           "supported drive modes");
+    drive_node_add_objects(d, &d->base.od, 0);
     app_defaults(d);
 }
 
@@ -156,19 +164,36 @@ int drive_node_rpdo(drive_node *d, const can_msg *m)
     node_pdo *p = &d->base.rpdo;
     if (d->base.nmt != CANP_NMT_OPERATIONAL || (p->cob & CANP_COB_PDO_DISABLED) || p->n == 0)
         return -1;
-    uint16_t cw = d->cw;
-    int32_t tv = d->target_vel;
-    uint8_t pa10 = d->pa10, counter = d->counter;
+    drive_setpoint prev;
+    drive_node_save(d, &prev);
     if (od_unpack(&d->base.od, p->map, p->n, m->data, m->len) != 0) {
         d->rx_short++;
         return -1;
     }
+    return drive_node_accept(d, &prev);
+}
+
+void drive_node_save(const drive_node *d, drive_setpoint *s)
+{
+    s->cw = d->cw;
+    s->target_vel = d->target_vel;
+    s->pa10 = d->pa10;
+    s->counter = d->counter;
+}
+
+void drive_node_restore(drive_node *d, const drive_setpoint *s)
+{
+    d->cw = s->cw;
+    d->target_vel = s->target_vel;
+    d->pa10 = s->pa10;
+    d->counter = s->counter;
+}
+
+int drive_node_accept(drive_node *d, const drive_setpoint *prev)
+{
     /* a duplicate or older set point (delayed on the way) is not a new one */
     if (d->have_counter && (int8_t)(uint8_t)(d->counter - d->last_counter) <= 0) {
-        d->cw = cw;
-        d->target_vel = tv;
-        d->pa10 = pa10;
-        d->counter = counter;
+        drive_node_restore(d, prev);
         d->rx_stale++;
         return -1;
     }
@@ -202,6 +227,7 @@ int drive_node_fault(drive_node *d, uint16_t code, uint8_t detail, can_msg *emcy
     if (d->base.nmt == CANP_NMT_STOPPED)
         return 0;
     canp_emcy_msg(d->base.id, code, d->base.err_reg, detail, emcy);
+    emcy->data[CANP_EMCY_AXIS_BYTE] = d->emcy_axis;
     return 1;
 }
 
@@ -235,6 +261,7 @@ int drive_node_sync(drive_node *d, uint8_t counter, drive_joint_cmd *cmd, can_ms
         d->base.err_reg = 0;
         d->missed = 0;
         canp_emcy_msg(d->base.id, CANP_EMCY_NONE, 0, 0, emcy);
+        emcy->data[CANP_EMCY_AXIS_BYTE] = d->emcy_axis;
         raised = 1;
     }
 

@@ -62,9 +62,21 @@ typedef struct {
     uint8_t wrong_identity; /* injected: answers 0x1018:2 with the PA10-7's product code */
     uint32_t rx_stale;      /* set points dropped as duplicates/older */
     uint32_t rx_short;      /* RPDOs too short for the mapping */
+    uint8_t emcy_axis;      /* EMCY byte 4: 0, or the axis 1..6 in a multi-axis device */
 } drive_node;
 
+/* The set point objects of an RPDO (to undo one that is not taken). */
+typedef struct {
+    uint16_t cw;
+    int32_t target_vel;
+    uint8_t pa10, counter;
+} drive_setpoint;
+
 void drive_node_init(drive_node *d, int joint, int fd_capable);
+/* Adds the drive's application objects (CiA 402 and 0x2000..0x2003) to o,
+ * at their own indices (axis 0) or at +axis x 0x800 (a multi-axis device's
+ * dictionary; drive_node_init adds them to the drive's own). */
+void drive_node_add_objects(drive_node *d, od_table *o, int axis);
 /* NMT reset node: application and communication back to power-on. */
 void drive_node_reset(drive_node *d);
 
@@ -74,6 +86,12 @@ int drive_node_nmt(drive_node *d, uint8_t cmd, can_msg *out);
 /* An RPDO (a frame whose COB-ID is this drive's RPDO). Returns 0 if it was
  * taken as the next set point, -1 if dropped (short, stale, not operational). */
 int drive_node_rpdo(drive_node *d, const can_msg *m);
+/* The parts of drive_node_rpdo, for a device that unpacks one RPDO into
+ * several axes: save the set point objects before the unpack, then accept
+ * (0: a new set point) or undo (-1: a duplicate or older counter). */
+void drive_node_save(const drive_node *d, drive_setpoint *s);
+void drive_node_restore(drive_node *d, const drive_setpoint *s);
+int drive_node_accept(drive_node *d, const drive_setpoint *prev);
 /* SYNC with its counter. Fills the joint command; writes an EMCY to *emcy
  * and returns 1 when the drive raises one (watchdog, fault reset). */
 int drive_node_sync(drive_node *d, uint8_t counter, drive_joint_cmd *cmd, can_msg *emcy);

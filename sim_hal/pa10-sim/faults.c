@@ -51,6 +51,10 @@ static int parse_node(const char *s, int *node)
         *node = FI_NODE_FTS;
         return 0;
     }
+    if (strcasecmp(s, "dev") == 0 || strcasecmp(s, "device") == 0) {
+        *node = FI_NODE_DEV;
+        return 0;
+    }
     if (s[0] >= '1' && s[0] <= '6' && s[1] == '\0') {
         *node = s[0] - '1';
         return 0;
@@ -115,7 +119,7 @@ int fi_parse_line(const char *line, fi_event *ev, int *got, char *err, size_t er
 #define NODE(s)                                                                        \
     do {                                                                               \
         if (parse_node((s), &ev->node) != 0) {                                         \
-            snprintf(err, errlen, "%s: '%s' is not a node (S1 S2 E1 W1 W2 W3, 1..6, fts)", \
+            snprintf(err, errlen, "%s: '%s' is not a node (S1 S2 E1 W1 W2 W3, 1..6, fts, dev)", \
                      k, (s));                                                          \
             return -1;                                                                 \
         }                                                                              \

@@ -22,7 +22,13 @@
  *                                   (base frame, at the TCP); `hand off`
  *   [at T] switch MASK              the handle's enabling switches (0..3)
  *
- * NODE: S1 S2 E1 W1 W2 W3 (or 1..6) or fts. CODE: hex (0x2310) or decimal.
+ * NODE: S1 S2 E1 W1 W2 W3 (or 1..6), fts, or dev (the multi-axis device as a
+ * whole: multi-axis profile only). In the multi-axis profile a joint's
+ * name is its axis: `silent E1` freezes axis E1's part of the device's
+ * TPDO (the master sees it stale), `emcy E1` faults that axis, `drop-rpdo
+ * E1 N` makes it ignore N set points; heartbeat-stop, drop-tpdo,
+ * delay-tpdo and identity concern the device, whichever joint they name.
+ * CODE: hex (0x2310) or decimal.
  * Errors name the line and what is wrong; nothing runs from a file with one.
  */
 #ifndef PA10SIM_FAULTS_H
@@ -51,13 +57,14 @@ typedef enum {
 
 #define FI_NODE_BUS (-1)
 #define FI_NODE_FTS 6          /* index: drives 0..5, the FT sensor 6 */
+#define FI_NODE_DEV 7          /* the multi-axis device (multi-axis profile) */
 #define FI_FOREVER 1e300
 #define FI_MAX 64
 
 typedef struct {
     fi_kind kind;
     double at;                 /* [s] drive time */
-    int node;                  /* 0..5 drives, FI_NODE_FTS, FI_NODE_BUS */
+    int node;                  /* 0..5 drives, FI_NODE_FTS, FI_NODE_DEV, FI_NODE_BUS */
     double duration;           /* [s] (FI_FOREVER) */
     uint32_t code;             /* EMCY code */
     int count;                 /* drop N, delay C, switch mask */

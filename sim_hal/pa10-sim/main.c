@@ -3,7 +3,7 @@
  * virtual CANopen nodes on a CAN interface (vcan0 in the tests), with the
  * profile of proto/can_profile.h, backed by a simulated plant.
  *
- *   pa10-sim --can IFACE [--backend ideal|mujoco] [--fd] [--lockstep]
+ *   pa10-sim --can IFACE [--backend ideal|mujoco] [--fd [--multi-axis]] [--lockstep]
  *            [--inject 'LINE']... [--inject-file FILE] [--q0 DEG,..x6]
  *            [--sync-timeout S] [--priority N] [--ready FILE] [-v]
  *
@@ -48,6 +48,9 @@ static void usage(FILE *out)
             "  --backend NAME       plant: ideal (integrator, default) or mujoco\n"
             "  --model FILE         MJCF model for --backend mujoco\n"
             "  --fd                 send PDOs as CAN FD frames (bit-rate switch)\n"
+            "  --multi-axis         the multi-axis profile: the six drives are the axes\n"
+            "                       of one CiA 402 device, node 1 (needs --fd; modicasd\n"
+            "                       --can IFACE,fd,multi_axis)\n"
             "  --lockstep           drive time advances only with SYNC: no wall-clock\n"
             "                       SYNC-loss check (for modicasd --clock sim)\n"
             "  --sync-timeout S     without --lockstep: drives trip after S s without\n"
@@ -64,7 +67,8 @@ static void usage(FILE *out)
             "Fault lines: silent NODE [D], heartbeat-stop NODE [D], emcy NODE CODE,\n"
             "identity NODE, drop-tpdo NODE N, drop-rpdo NODE N, delay-tpdo NODE C [D],\n"
             "bus-off D, error-passive D, hand FX FY FZ MX MY MZ | hand off, switch M;\n"
-            "each may start with 'at T' (drive time [s]). NODE: S1..W3, 1..6, fts.\n");
+            "each may start with 'at T' (drive time [s]). NODE: S1..W3, 1..6, fts,\n"
+            "dev (the multi-axis device; with --multi-axis a joint's name is its axis).\n");
 }
 
 static void log_line(void *user, const char *line)
@@ -110,6 +114,7 @@ int main(int argc, char **argv)
         { "model", required_argument, 0, 'm' },
         { "fd", no_argument, 0, 'f' },
         { "lockstep", no_argument, 0, 'l' },
+        { "multi-axis", no_argument, 0, 'M' },
         { "sync-timeout", required_argument, 0, 's' },
         { "inject", required_argument, 0, 'i' },
         { "inject-file", required_argument, 0, 'I' },
@@ -141,6 +146,7 @@ int main(int argc, char **argv)
         case 'm': o.model_path = optarg; break;
         case 'f': o.fd_frames = 1; break;
         case 'l': o.lockstep = 1; break;
+        case 'M': o.multi_axis = 1; break;
         case 's':
             o.sync_timeout = strtod(optarg, &end);
             if (end == optarg || *end || o.sync_timeout < 0) {
@@ -239,8 +245,9 @@ int main(int argc, char **argv)
         fprintf(f, "%s\n", iface);
         fclose(f);
     }
-    fprintf(stderr, "pa10-sim: on %s, backend %s, %s%s, %d fault(s) scheduled\n", iface,
+    fprintf(stderr, "pa10-sim: on %s, backend %s, %s%s%s, %d fault(s) scheduled\n", iface,
             sim.backend->name, o.fd_frames ? "CAN FD PDOs" : "classic PDOs",
+            o.multi_axis ? ", multi-axis device" : "",
             o.lockstep ? ", lockstep" : "", nev);
 
     int rc = 0;

@@ -55,7 +55,7 @@ static uint32_t check_map(void *owner, const od_entry *e, uint32_t v)
     if (!(p->cob & CANP_COB_PDO_DISABLED))
         return CAN_SDO_ABORT_STATE;
     if (e->sub == 0) {
-        if (v > NODE_MAX_MAP)
+        if (v > b->max_map)
             return CAN_SDO_ABORT_PDO_LENGTH;
         return od_check_mapping(&b->od, p->map, (int)v, max_pdo_bytes(b));
     }
@@ -81,8 +81,8 @@ static void add_pdo(node_base *b, node_pdo *p, uint16_t comm, uint16_t map, int 
     od_add(t, comm, 0, OD_U8, OD_R, &p->n_sub, 0, 0, NULL, "highest sub-index");
     od_add(t, comm, 1, OD_U32, OD_RW, &p->cob, 1, 0, check_cob, "COB-ID");
     od_add(t, comm, 2, OD_U8, OD_RW, &p->type, 0, 255, NULL, "transmission type");
-    od_add(t, map, 0, OD_U8, OD_RW, &p->n, 0, NODE_MAX_MAP, check_map, "number of mapped objects");
-    for (int i = 0; i < NODE_MAX_MAP; i++)
+    od_add(t, map, 0, OD_U8, OD_RW, &p->n, 0, b->max_map, check_map, "number of mapped objects");
+    for (int i = 0; i < b->max_map; i++)
         od_add(t, map, (uint8_t)(i + 1), OD_U32, OD_RW, &p->map[i], 1, 0, check_map,
                tx ? "TPDO mapping entry" : "RPDO mapping entry");
 }
@@ -105,6 +105,7 @@ void node_base_init(node_base *b, void *owner, uint8_t id, uint32_t device_type,
     memcpy(b->name, name, 4);
     b->has_rpdo = (uint8_t)has_rpdo;
     b->ntpdo = (uint8_t)ntpdo;
+    b->max_map = NODE_MAX_MAP;
     od_table *t = &b->od;
     od_init(t, owner, &b->nmt);
     (void)t;

@@ -28,14 +28,15 @@
 extern "C" {
 #endif
 
-#define NODE_MAX_MAP 16
+#define NODE_MAX_MAP 16             /* mapping entries of a single-axis node's PDO */
+#define NODE_MAP_CAP 24             /* ... of the multi-axis device (six axes x 4) */
 
 typedef struct {
     uint8_t n_sub;              /* 0x1x00:0 (2: COB-ID and type) */
     uint32_t cob;               /* bit 31: not valid */
     uint8_t type;               /* transmission type: 1..240 every n-th SYNC */
     uint8_t n;                  /* number of mapped objects (0x1x00:0 of the mapping) */
-    uint32_t map[NODE_MAX_MAP];
+    uint32_t map[NODE_MAP_CAP];
     uint8_t sync_count;         /* SYNCs since the last transmission */
 } node_pdo;
 
@@ -54,6 +55,7 @@ typedef struct {
     uint32_t product_default;
     uint8_t sync_overflow;
     uint8_t has_rpdo, ntpdo;
+    uint8_t max_map;            /* mapping entries per PDO (NODE_MAX_MAP; set before the first reset_comm) */
     node_pdo rpdo;
     node_pdo tpdo[2];
     od_table od;

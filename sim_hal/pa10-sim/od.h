@@ -39,7 +39,7 @@ typedef struct od_entry {
     const char *name;
 } od_entry;
 
-#define OD_MAX_ENTRIES 96
+#define OD_MAX_ENTRIES 192          /* the multi-axis device has about 180 */
 
 typedef struct {
     od_entry e[OD_MAX_ENTRIES];

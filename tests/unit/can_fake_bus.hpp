@@ -174,8 +174,9 @@ inline const can_sys *fakeSys() {
 
 // Sets up a fresh bus with the given faults (pa10-sim syntax, one per line)
 // and makes pa10_can use it for the next hal_open(). Returns "" or an error.
+// multi_axis: the multi-axis profile (needs fd_frames).
 inline std::string install(FakeBus &b, const std::vector<std::string> &faults, bool fd_frames,
-                           double period_s) {
+                           double period_s, bool multi_axis = false) {
   bus() = &b;
   b.period_ns = (uint64_t)(period_s * 1e9 + 0.5);
   static fi_event ev[FI_MAX];
@@ -192,6 +193,7 @@ inline std::string install(FakeBus &b, const std::vector<std::string> &faults, b
   for (int i = 0; i < 6; i++) o.q0[i] = q0_deg[i] * M_PI / 180.0;
   o.seed = 1;
   o.fd_frames = fd_frames;
+  o.multi_axis = multi_axis;
   o.lockstep = 0;
   o.sync_timeout = 0;
   char err[200];

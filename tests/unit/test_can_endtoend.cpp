@@ -70,7 +70,8 @@ CanRun runCan(const std::string &scn, const std::vector<std::string> &faults = {
               bool fd = false, const std::string &spec = "vcan0", double max_time = 30.0) {
   CanRun out;
   FakeBus b;
-  out.install_error = can_test::install(b, faults, fd, kDt);
+  out.install_error =
+      can_test::install(b, faults, fd, kDt, spec.find("multi_axis") != std::string::npos);
   if (!out.install_error.empty()) return out;
   captureStderr();
   out.r = runScenario(
@@ -644,4 +645,220 @@ TEST_F(CanEndToEnd, TheFtSampleAndTheSwitchesCrossTheBus) {
   EXPECT_LE(worst_t, 0.5 * CANP_FTS_TORQUE_SCALE + 1e-9);
   EXPECT_TRUE(s.status & HAL_FTS_VALID);
   EXPECT_EQ(s.switches, 3);
+}
+
+// ---- the multi-axis profile: one CiA 402 device (node 1) with six axes ----------------
+
+namespace {
+const char *kMaxis = "vcan0,fd,multi_axis";
+const char *kPtpScn = "@0 INIT\n@1 START\n@2 UNLOCK\n@3 PTP 20 20 80 10 50 10 wait\ndone+0.1 EXIT\n";
+}  // namespace
+
+class CanMultiAxis : public CanFixture {};
+
+TEST_F(CanMultiAxis, StartUpConfiguresOneDeviceWithItsSixAxesAtTheirOffsets) {
+  CanRun c = runCan("@2 EXIT\n", {}, true, kMaxis);
+  ASSERT_EQ(c.install_error, "");
+  ASSERT_EQ(c.r.error, "");
+  EXPECT_EQ(c.r.rc, 0);
+  EXPECT_NE(c.err.find("2 nodes up"), std::string::npos) << c.err;
+  bool mode[6] = {false}, type[6] = {false}, product = false;
+  int other = 0;
+  for (const auto &f : fromMaster(c.log, true)) {
+    if ((f.m.id & 0x780u) != CANP_COB_SDO_RX) continue;
+    uint8_t node = (uint8_t)(f.m.id & 0x7Fu);
+    if (node != CANP_NODE_MAXIS && node != CANP_NODE_FTS) other++;
+    if (node != CANP_NODE_MAXIS) continue;
+    uint16_t idx = can_get_u16(f.m.data + 1);
+    if (f.m.data[0] == 0x40 && idx == CANP_OD_IDENTITY && f.m.data[3] == 2) product = true;
+    for (int k = 0; k < 6; k++) {
+      // written by hand here: axis k's objects are 0x800 k above the single-axis ones
+      if (f.m.data[0] == 0x2F && idx == 0x6060 + 0x800 * k && f.m.data[4] == 9) mode[k] = true;
+      if (f.m.data[0] == 0x40 && idx == 0x67FF + 0x800 * k) type[k] = true;
+    }
+  }
+  EXPECT_EQ(other, 0) << "SDOs only to the device and the FT sensor";
+  EXPECT_TRUE(product);
+  for (int k = 0; k < 6; k++) EXPECT_TRUE(mode[k] && type[k]) << "axis " << k;
+}
+
+TEST_F(CanMultiAxis, EveryCycleIsFourFramesAndTheMotionIsThatOfThePerJointProfile) {
+  CanRun c = runCan(kPtpScn, {}, true, kMaxis);
+  CanRun pj = runCan(kPtpScn, {}, true, "vcan0,fd");
+  ASSERT_EQ(c.r.rc, 0) << c.r.fault_reason;
+  ASSERT_EQ(pj.r.rc, 0) << pj.r.fault_reason;
+  std::vector<size_t> syncs;
+  for (size_t i = 0; i < c.log.size(); i++)
+    if (c.log[i].from_master && c.log[i].m.id == CANP_COB_SYNC) syncs.push_back(i);
+  ASSERT_GE(syncs.size(), c.r.tel.size() + 2);
+  for (size_t k = 0; k + 1 < c.r.tel.size(); k++) {
+    int rpdo = 0, tpdo = 0, fts = 0, pdo_other = 0;
+    // the RPDO of cycle k precedes its SYNC; the answers follow it
+    for (size_t i = syncs[k] + 1; i < syncs[k + 1]; i++) {
+      const can_msg &f = c.log[i].m;
+      uint32_t fn = f.id & 0x780u;
+      bool pdo = fn == CANP_COB_RPDO1 || fn == CANP_COB_TPDO1 || fn == CANP_COB_TPDO2;
+      if (c.log[i].from_master && f.id == 0x201) {
+        EXPECT_EQ(f.len, 48);
+        EXPECT_TRUE((f.flags & CAN_MSG_FD) && (f.flags & CAN_MSG_BRS));
+        rpdo++;
+      } else if (!c.log[i].from_master && f.id == 0x181) {
+        EXPECT_EQ(f.len, 48);
+        EXPECT_TRUE(f.flags & CAN_MSG_FD);
+        tpdo++;
+      } else if (!c.log[i].from_master && f.id == CANP_COB_TPDO1 + CANP_NODE_FTS) {
+        EXPECT_EQ(f.len, 16);
+        fts++;
+      } else if (pdo) {
+        pdo_other++;
+      }
+    }
+    EXPECT_EQ(rpdo, 1) << "cycle " << k;
+    EXPECT_EQ(tpdo, 1) << "cycle " << k;
+    EXPECT_EQ(fts, 1) << "cycle " << k;
+    EXPECT_EQ(pdo_other, 0) << "cycle " << k;
+  }
+  // the same set points and states cross the bus: the same trajectory
+  ASSERT_EQ(c.r.tel.size(), pj.r.tel.size());
+  double worst = 0;
+  for (size_t k = 0; k < c.r.tel.size(); k++)
+    for (int i = 0; i < 6; i++) worst = std::max(worst, std::fabs(c.r.tel[k].q[i] - pj.r.tel[k].q[i]));
+  EXPECT_EQ(worst, 0.0);
+  const double want[6] = {20, 20, 80, 10, 50, 10};
+  EXPECT_LT(finalDev(c.r, want), 0.01);
+}
+
+TEST_F(CanMultiAxis, NeedsCanFd) {
+  pa10_can_spec s;
+  char err[200];
+  EXPECT_EQ(pa10_can_parse_spec("vcan0,multi_axis", &s, err, sizeof err), -1);
+  EXPECT_NE(std::string(err).find("needs CAN FD"), std::string::npos) << err;
+  ASSERT_EQ(pa10_can_parse_spec("vcan0,multi_axis,fd,lockstep", &s, err, sizeof err), 0);
+  EXPECT_TRUE(s.multi_axis && s.fd && s.lockstep);
+  ASSERT_EQ(pa10_can_parse_spec("vcan0,fd,multi_axis,per_joint", &s, err, sizeof err), 0);
+  EXPECT_FALSE(s.multi_axis);
+}
+
+TEST_F(CanMultiAxis, EmcyOfAnAxisIsThatDrivesFaultAndResetsThroughItsControlword) {
+  CanRun c = runCan(kRecover, {"at 1.0 emcy S2 0x2310"}, true, kMaxis);
+  EXPECT_EQ(detectionCycles(c.r, FAULT_DRIVE, 1.0), 1);
+  expectBrakesAtOnce(c.r, FAULT_DRIVE);
+  ASSERT_EQ(c.faults.size(), 1u);  // that axis only
+  EXPECT_EQ(c.faults[0].cause, CANF_EMCY);
+  EXPECT_EQ(c.faults[0].node, 1);
+  EXPECT_EQ(c.faults[0].axis, 2);
+  char line[160];
+  can_fault_format(&c.faults[0], line, sizeof line);
+  EXPECT_STREQ(line, "axis S2 (node 1, axis 2): EMCY 0x2310 continuous over-current");
+  bool told = false;
+  for (const auto &a : c.r.acks)
+    if (a.kind == ACK_CMD_FAIL && a.seq == 0 && std::string(a.reason).find("drive S2") == 0) told = true;
+  EXPECT_TRUE(told);
+  EXPECT_TRUE(ackAt(c.r, CMD_RESET, ACK_CMD_DONE, 1.6));
+  // the fault reset went out once, in axis 2's slot (bytes 8..9) only
+  int resets = 0, elsewhere = 0;
+  for (const auto &f : c.log) {
+    if (!f.from_master || f.m.id != 0x201) continue;
+    for (int k = 0; k < 6; k++)
+      if (can_get_u16(f.m.data + 8 * k) & CANP_CW_FAULT_RESET) (k == 1 ? resets : elsewhere)++;
+  }
+  EXPECT_EQ(resets, 1);
+  EXPECT_EQ(elsewhere, 0);
+  EXPECT_EQ(c.r.rc, 0) << c.r.fault_reason;
+  EXPECT_LT(finalDev(c.r, kHome), 0.01);
+}
+
+TEST_F(CanMultiAxis, EmcyOfTheWholeDeviceFaultsEveryAxis) {
+  CanRun c = runCan(kRecover, {"at 1.0 emcy dev 0x3210"}, true, kMaxis);
+  EXPECT_EQ(detectionCycles(c.r, FAULT_DRIVE, 1.0), 1);
+  expectBrakesAtOnce(c.r, FAULT_DRIVE);
+  ASSERT_EQ(c.faults.size(), 6u);
+  for (int k = 0; k < 6; k++) {
+    EXPECT_EQ(c.faults[k].cause, CANF_EMCY);
+    EXPECT_EQ(c.faults[k].code, 0x3210);
+  }
+  EXPECT_TRUE(ackAt(c.r, CMD_RESET, ACK_CMD_DONE, 1.6));
+  EXPECT_EQ(c.r.rc, 0) << c.r.fault_reason;
+  EXPECT_LT(finalDev(c.r, kHome), 0.01);
+}
+
+TEST_F(CanMultiAxis, SilentAxisIsStaleAfterThreeCyclesAndResetWaitsForItsReturn) {
+  CanRun c = runCan(kRecoverLate, {"at 1.0 silent E1 0.8"}, true, kMaxis);
+  EXPECT_EQ(detectionCycles(c.r, FAULT_DRIVE, 1.0), 3);
+  expectBrakesAtOnce(c.r, FAULT_DRIVE);
+  ASSERT_FALSE(c.faults.empty());
+  EXPECT_EQ(c.faults[0].cause, CANF_TPDO_STALE);  // the device still sends; the axis's echo stands
+  EXPECT_EQ(c.faults[0].axis, 3);
+  EXPECT_TRUE(ackAt(c.r, CMD_RESET, ACK_CMD_FAIL, 1.5));
+  EXPECT_TRUE(ackAt(c.r, CMD_RESET, ACK_CMD_DONE, 2.2));
+  EXPECT_EQ(c.r.rc, 0) << c.r.fault_reason;
+  EXPECT_LT(finalDev(c.r, kHome), 0.01);
+}
+
+TEST_F(CanMultiAxis, SilentDeviceIsDetectedAfterThreeCyclesOnEveryAxis) {
+  CanRun c = runCan(kRecoverLate, {"at 1.0 silent dev 0.8"}, true, kMaxis);
+  EXPECT_EQ(detectionCycles(c.r, FAULT_DRIVE, 1.0), 3);
+  expectBrakesAtOnce(c.r, FAULT_DRIVE);
+  ASSERT_GE(c.faults.size(), 6u);
+  for (int k = 0; k < 6; k++) {
+    EXPECT_EQ(c.faults[k].cause, CANF_TPDO_MISSING);
+    EXPECT_EQ(c.faults[k].axis, k + 1);
+  }
+  EXPECT_TRUE(ackAt(c.r, CMD_RESET, ACK_CMD_FAIL, 1.5));
+  EXPECT_TRUE(ackAt(c.r, CMD_RESET, ACK_CMD_DONE, 2.2));
+  EXPECT_EQ(c.r.rc, 0) << c.r.fault_reason;
+  EXPECT_LT(finalDev(c.r, kHome), 0.01);
+}
+
+TEST_F(CanMultiAxis, LostHeartbeatOfTheDeviceIsDetectedWithinTheConsumerTime) {
+  CanRun c = runCan(kRecoverLate, {"at 1.0 heartbeat-stop dev 0.8"}, true, kMaxis);
+  const telemetry_sample *s = firstFault(c.r, FAULT_DRIVE);
+  ASSERT_NE(s, nullptr);
+  double lat = s->t - 1.0;
+  EXPECT_GE(lat, (CANP_HB_CONSUMER_MS - CANP_HB_PRODUCER_MS) * 1e-3 - kDt);
+  EXPECT_LE(lat, CANP_HB_CONSUMER_MS * 1e-3 + kDt);
+  expectBrakesAtOnce(c.r, FAULT_DRIVE);
+  ASSERT_FALSE(c.faults.empty());
+  EXPECT_EQ(c.faults[0].cause, CANF_HEARTBEAT_LOST);
+  EXPECT_EQ(c.faults[0].node, 1);
+  EXPECT_TRUE(ackAt(c.r, CMD_RESET, ACK_CMD_FAIL, 1.5));
+  EXPECT_TRUE(ackAt(c.r, CMD_RESET, ACK_CMD_DONE, 2.2));
+  EXPECT_EQ(c.r.rc, 0) << c.r.fault_reason;
+}
+
+TEST_F(CanMultiAxis, ThreeLostSetPointsOfAnAxisTripItsWatchdog) {
+  CanRun c = runCan(kRecover, {"at 1.0 drop-rpdo W1 3"}, true, kMaxis);
+  EXPECT_EQ(detectionCycles(c.r, FAULT_DRIVE_WATCHDOG, 1.0), 4);
+  expectBrakesAtOnce(c.r, FAULT_DRIVE_WATCHDOG);
+  ASSERT_FALSE(c.faults.empty());
+  EXPECT_EQ(c.faults[0].cause, CANF_WATCHDOG);
+  EXPECT_EQ(c.faults[0].axis, 4);
+  EXPECT_TRUE(ackAt(c.r, CMD_RESET, ACK_CMD_DONE, 1.6));
+  EXPECT_EQ(c.r.rc, 0) << c.r.fault_reason;
+  EXPECT_LT(finalDev(c.r, kHome), 0.01);
+}
+
+TEST_F(CanMultiAxis, BusOffStopsAtOnceAndIsFatalAfterTenCycles) {
+  CanRun c = runCan(kLongExit, {"at 1.0 bus-off 2.0"}, true, kMaxis);
+  EXPECT_EQ(detectionCycles(c.r, FAULT_HAL_READ, 1.0), 1);
+  expectBrakesAtOnce(c.r, FAULT_HAL_READ);
+  EXPECT_EQ(detectionCycles(c.r, FAULT_FATAL, 1.0), 10);
+  EXPECT_EQ(c.r.rc, 1);
+  ASSERT_FALSE(c.faults.empty());
+  EXPECT_EQ(c.faults[0].cause, CANF_BUS_OFF);
+}
+
+TEST_F(CanMultiAxis, WrongOrMissingDeviceFailsTheStartUpNamingIt) {
+  CanRun w = runCan("@1 EXIT\n", {"identity dev"}, true, kMaxis);
+  EXPECT_NE(w.r.error.find("open failed"), std::string::npos) << w.r.error;
+  EXPECT_NE(w.err.find("multi-axis device (node 1): wrong identity: product code: 0x1018:02 is "
+                       "0x000a1070, expected 0x000a1060"),
+            std::string::npos)
+      << w.err;
+  CanRun m = runCan("@1 EXIT\n", {"silent dev"}, true, kMaxis);
+  EXPECT_NE(m.r.error.find("open failed"), std::string::npos);
+  EXPECT_NE(m.err.find("multi-axis device (node 1): no boot-up message"), std::string::npos) << m.err;
+  // a per-joint master finds the device's product code at node 1, not a drive's
+  CanRun pj = runCan("@1 EXIT\n", {}, true, "vcan0,fd");
+  EXPECT_EQ(pj.r.rc, 0);
 }

@@ -149,18 +149,21 @@ TEST(CanFaultClassify, EveryCauseNamesTheNodeTheJointAndTheCause) {
     can_fault_event e;
     const char *text;
   } cases[] = {
-      {{CANF_TPDO_MISSING, 3, 0, 3, 0}, "drive E1 (node 3): no TPDO for 3 cycles"},
-      {{CANF_TPDO_STALE, 1, 0, 3, 0}, "drive S1 (node 1): TPDO stale (answers an older SYNC) for 3 cycles"},
-      {{CANF_HEARTBEAT_LOST, 5, 0, 262, 0}, "drive W2 (node 5): heartbeat lost (none for 262 ms, consumer time 250 ms)"},
-      {{CANF_NMT_STATE, 6, 0x7F, 0, 0}, "drive W3 (node 6): NMT state pre-operational (0x7f), expected operational"},
-      {{CANF_BOOTUP, 2, 0, 0, 0}, "drive S2 (node 2): restarted (boot-up message)"},
-      {{CANF_EMCY, 4, 0x4310, 0, 0}, "drive W1 (node 4): EMCY 0x4310 drive over-temperature"},
-      {{CANF_WATCHDOG, 4, 0x8250, 0, 0}, "drive W1 (node 4): EMCY 0x8250 RPDO timeout: set points missed, drive braked"},
-      {{CANF_DRIVE_FAULT, 2, 0, 0, 0}, "drive S2 (node 2): statusword reports FAULT (no EMCY seen)"},
-      {{CANF_TPDO_MISSING, 16, 0, 3, 0}, "FT sensor (node 16): no TPDO for 3 cycles"},
-      {{CANF_BUS_OFF, 0, 0, 0, 0}, "bus: bus-off (CAN controller stopped)"},
-      {{CANF_ERROR_PASSIVE, 0, 0, 0, 0}, "bus: error-passive (error counters >= 128)"},
-      {{CANF_TX_FAILED, 0, 0, 105, 0}, "bus: frame could not be sent (errno 105)"},
+      {{CANF_TPDO_MISSING, 3, 0, 3, 0, 0}, "drive E1 (node 3): no TPDO for 3 cycles"},
+      {{CANF_TPDO_STALE, 1, 0, 3, 0, 0}, "drive S1 (node 1): TPDO stale (answers an older SYNC) for 3 cycles"},
+      {{CANF_HEARTBEAT_LOST, 5, 0, 262, 0, 0}, "drive W2 (node 5): heartbeat lost (none for 262 ms, consumer time 250 ms)"},
+      {{CANF_NMT_STATE, 6, 0x7F, 0, 0, 0}, "drive W3 (node 6): NMT state pre-operational (0x7f), expected operational"},
+      {{CANF_BOOTUP, 2, 0, 0, 0, 0}, "drive S2 (node 2): restarted (boot-up message)"},
+      {{CANF_EMCY, 4, 0x4310, 0, 0, 0}, "drive W1 (node 4): EMCY 0x4310 drive over-temperature"},
+      {{CANF_WATCHDOG, 4, 0x8250, 0, 0, 0}, "drive W1 (node 4): EMCY 0x8250 RPDO timeout: set points missed, drive braked"},
+      {{CANF_DRIVE_FAULT, 2, 0, 0, 0, 0}, "drive S2 (node 2): statusword reports FAULT (no EMCY seen)"},
+      {{CANF_TPDO_MISSING, 16, 0, 3, 0, 0}, "FT sensor (node 16): no TPDO for 3 cycles"},
+      {{CANF_BUS_OFF, 0, 0, 0, 0, 0}, "bus: bus-off (CAN controller stopped)"},
+      {{CANF_ERROR_PASSIVE, 0, 0, 0, 0, 0}, "bus: error-passive (error counters >= 128)"},
+      {{CANF_TX_FAILED, 0, 0, 105, 0, 0}, "bus: frame could not be sent (errno 105)"},
+      // an axis of the multi-axis device: node 1, the axis names the joint
+      {{CANF_TPDO_STALE, 1, 0, 3, 0, 3}, "axis E1 (node 1, axis 3): TPDO stale (answers an older SYNC) for 3 cycles"},
+      {{CANF_EMCY, 1, 0x2310, 0, 0, 6}, "axis W3 (node 1, axis 6): EMCY 0x2310 continuous over-current"},
   };
   for (const auto &c : cases) {
     char buf[160];
