@@ -3,7 +3,7 @@
  * CAN FD "ID##F DATA") and says, as one JSON object on stdout, what one
  * control cycle puts on the bus: frames per cycle by kind, bits per cycle
  * (classic CAN and CAN FD, worst-case and without stuff bits, from
- * hal/can_budget.h), the bus load at 200/250/500/1000 Hz, and the period
+ * hal/can_budget.h), the bus load at 200/250/500/1000/2000 Hz, and the period
  * statistics of the cycle-marking frame (the SYNC, 0x080) from the kernel
  * time stamps: p50/p99/max of |period - median|.
  *
@@ -186,6 +186,7 @@ int main(int argc, char **argv)
     double count[K__N] = { 0 };
     double bits_classic_worst = 0, bits_classic_plain = 0;
     double t_fd_worst[MAX_RATES] = { 0 }, t_fd_plain[MAX_RATES] = { 0 };
+    double fd_nominal_bits = 0, fd_data_bits = 0; /* worst case; classic frames count as nominal */
     double t_as_classic = 0;
     int any_fd = 0;
     double *periods = malloc(sizeof(double) * nsync);
@@ -202,6 +203,10 @@ int main(int argc, char **argv)
             continue;
         }
         if (f->fd) {
+            unsigned nb, db;
+            can_fd_bits(f->len, 1, &nb, &db);
+            fd_nominal_bits += nb;
+            fd_data_bits += db;
             any_fd = 1;
             for (int r = 0; r < nfd; r++) {
                 t_fd_worst[r] += can_fd_time(f->len, 1e6, fd_rates[r], 1);
@@ -217,6 +222,7 @@ int main(int argc, char **argv)
                 left -= k;
             } while (left > 0);
         } else {
+            fd_nominal_bits += can_classic_bits(f->len, 1);
             bits_classic_worst += can_classic_bits(f->len, 1);
             bits_classic_plain += can_classic_bits(f->len, 0);
             for (int r = 0; r < nfd; r++) {
@@ -259,18 +265,23 @@ int main(int argc, char **argv)
     printf("\"classic_1mbit\": {\"bits_per_cycle_worst\": %.1f, \"bits_per_cycle_no_stuff\": %.1f, "
            "\"load_percent_worst\": {",
            bits_classic_worst / cycles, bits_classic_plain / cycles);
-    static const double rates[4] = { 200, 250, 500, 1000 };
-    for (int r = 0; r < 4; r++)
+    static const double rates[5] = { 200, 250, 500, 1000, 2000 };
+    for (int r = 0; r < 5; r++)
         printf("%s\"%.0f\": %.2f", r ? ", " : "", rates[r],
                100.0 * bits_classic_worst / cycles * rates[r] / 1e6);
     printf("}, \"max_rate_hz_at_50_percent\": %.0f}, ", 0.5 * 1e6 / (bits_classic_worst / cycles));
+    /* bits of the cyclic frames as sent (FD frames in FD, classic ones
+     * classic): nominal-rate and data-rate bits, worst case */
+    printf("\"as_sent\": {\"nominal_bits_per_cycle_worst\": %.1f, \"data_bits_per_cycle_worst\": "
+           "%.1f}, ",
+           fd_nominal_bits / cycles, fd_data_bits / cycles);
     printf("\"can_fd\": [");
     for (int f = 0; f < nfd; f++) {
         double tw = t_fd_worst[f] / cycles, tp = t_fd_plain[f] / cycles;
         printf("%s{\"nominal_bps\": 1000000, \"data_bps\": %.0f, \"bus_time_per_cycle_us_worst\": "
                "%.2f, \"bus_time_per_cycle_us_no_stuff\": %.2f, \"load_percent_worst\": {",
                f ? ", " : "", fd_rates[f], tw * 1e6, tp * 1e6);
-        for (int r = 0; r < 4; r++)
+        for (int r = 0; r < 5; r++)
             printf("%s\"%.0f\": %.2f", r ? ", " : "", rates[r], 100.0 * tw * rates[r]);
         printf("}, \"max_rate_hz_at_50_percent\": %.0f}", 0.5 / tw);
     }

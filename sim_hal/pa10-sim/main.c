@@ -261,6 +261,13 @@ int main(int argc, char **argv)
         }
         can_msg m;
         int r;
+        /* due heartbeats first: after a stall (a frozen VM) they must not
+         * queue behind the TPDOs that the master's lockstep wait ends on,
+         * or it reads a consumer timeout that was none */
+        bus_sim_tick(&sim, now_ns());
+        while (bus_sim_pop(&sim, &m))
+            if (can_port_send(&port, &m) != 0)
+                send_errors++;
         while ((r = can_port_recv(&port, &m)) > 0)
             bus_sim_rx(&sim, &m, now_ns());
         if (r < 0 && r != -EINTR) {

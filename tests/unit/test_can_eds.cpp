@@ -15,6 +15,7 @@ extern "C" {
 #include "can_profile.h"
 #include "pa10-sim/drive_node.h"
 #include "pa10-sim/fts_node.h"
+#include "pa10-sim/maxis_node.h"
 }
 
 namespace {
@@ -145,6 +146,32 @@ TEST(CanEds, FtsEdsDescribesTheVirtualSensor) {
   static fts_node f;
   fts_node_init(&f, 0);
   checkAgainst(std::string(MODICAS_SOURCE_DIR) + "/proto/pa10_fts.eds", &f.base.od, CANP_NODE_FTS);
+}
+
+// The multi-axis profile's device (proto/pa10_maxis.eds, written by
+// proto/gen_maxis_eds.py): every object of the six axes at +k x 0x800 with
+// axis k's own defaults, the 48-byte mappings, the device's identity.
+TEST(CanEds, MultiAxisEdsDescribesTheVirtualDevice) {
+  static drive_node axes[6];
+  static maxis_node dev;
+  drive_node *p[6];
+  for (int k = 0; k < 6; k++) {
+    drive_node_init(&axes[k], k, 1);
+    p[k] = &axes[k];
+  }
+  maxis_node_init(&dev, p);
+  checkAgainst(std::string(MODICAS_SOURCE_DIR) + "/proto/pa10_maxis.eds", &dev.base.od, CANP_NODE_MAXIS);
+  Eds eds = readEds(std::string(MODICAS_SOURCE_DIR) + "/proto/pa10_maxis.eds");
+  EXPECT_EQ(std::strtoul(eds["DeviceInfo"]["ProductNumber"].c_str(), nullptr, 0), CANP_MAXIS_PRODUCT);
+  // by hand: axis 3 (E1, k = 2) controlword at 0x6040 + 2 x 0x800 = 0x7040, 16 bits,
+  // the 9th entry of the RPDO; W3's position (k = 5) 0x8864, 32 bits, the 17th of the TPDO
+  EXPECT_EQ(eds["1600sub9"]["DefaultValue"], "0x70400010");
+  EXPECT_EQ(eds["1A00sub11"]["DefaultValue"], "0x88640020");  // sub 0x11 = 17
+  EXPECT_EQ(eds["1600sub0"]["DefaultValue"], "24");
+  EXPECT_EQ(eds["1A00sub0"]["DefaultValue"], "18");
+  // E1's own limits (137 deg, 114 deg/s), not S1's
+  EXPECT_EQ(eds["707Dsub2"]["DefaultValue"], "2391101");
+  EXPECT_EQ(eds["707F"]["DefaultValue"], "1989675");
 }
 
 TEST(CanEds, DeviceInfoMatchesTheProfile) {

@@ -1,8 +1,12 @@
 # bench.sh - the CAN benchmark inside the VM (sourced by in_vm.sh bench):
 # frames and bits per cycle from candump captures (classic and CAN FD, in
-# lockstep), the bus load they mean at 200/250/500/1000 Hz, and the SYNC
+# lockstep), the bus load they mean at 200/250/500/1000/2000 Hz, and the SYNC
 # period jitter of modicasd --clock realtime next to a bare sender of the
-# same period (bench/can_sync_sender.c), each captured by candump on vcan0.
+# same period (bench/can_sync_sender.c), each captured by candump on vcan0;
+# for both profiles (per joint, classic and CAN FD; multi-axis, CAN FD).
+# "profiles" has one entry per profile and data rate, measured from the
+# capture and computed here from the profile's frame list (ISO 11898-1,
+# written again in Python, not read from hal/can_budget.c): they must agree.
 # Writes OUT/can.json; run_vm.sh copies it to BUILD/bench/can.json.
 
 BENCH_DIR=/tmp/vcan/bench
@@ -48,6 +52,14 @@ bare_run() { # NAME RATE SECONDS
 echo "== frames per cycle (lockstep, 250 Hz)"
 bench_run classic 250 "--lockstep" "--can vcan0,lockstep --clock sim" bench_ls.scn
 bench_run fd 250 "--lockstep --fd" "--can vcan0,fd,lockstep --clock sim" bench_ls.scn
+bench_run maxis 250 "--lockstep --fd --multi-axis" "--can vcan0,fd,lockstep,multi_axis --clock sim" \
+  bench_ls.scn
+for rate in 250 500 1000 2000; do
+  echo "== SYNC jitter at $rate Hz, multi-axis profile: modicasd --clock realtime"
+  bench_run "rt_maxis_$rate" "$rate" "--priority 70 --fd --multi-axis" \
+    "--can vcan0,fd,multi_axis --clock realtime" bench_rt.scn
+done
+bare_run bare_2000 2000 2
 for rate in 200 250 500 1000; do
   echo "== SYNC jitter at $rate Hz: modicasd --clock realtime, then a bare sender"
   bench_run "rt_$rate" "$rate" "--priority 70" "--can vcan0 --clock realtime" bench_rt.scn
@@ -63,8 +75,69 @@ def load(name):
 def stats(name):
     p = os.path.join(d, name, "stats.json")
     return json.load(open(p)) if os.path.exists(p) and os.path.getsize(p) else None
-classic, fd = load("classic"), load("fd")
+classic, fd, maxis = load("classic"), load("fd"), load("maxis")
+
+# The profiles' cycles, frame by frame: (bytes, fd) per cyclic frame.
+PROFILE_FRAMES = {
+    "per_joint_classic": [(1, False)] + [(8, False)] * 6 + [(8, False)] * 6 + [(8, False)] * 2,
+    "per_joint_fd": [(1, True), (48, True)] + [(8, True)] * 6 + [(16, True)],
+    "multi_axis_fd": [(1, True), (48, True), (48, True), (16, True)],
+}
+def classic_bits(n):  # 11-bit id, IFS included, worst-case stuffing
+    return 47 + 8 * n + (34 + 8 * n - 1) // 4
+def fd_bits(n):  # (nominal, data) bits with BRS, worst-case dynamic stuffing
+    crc, fixed = (17, 6) if n <= 16 else (21, 7)
+    stuff_all, stuff_arb = (17 + 5 + 8 * n - 1) // 4, (17 - 1) // 4
+    return 29 + stuff_arb, 5 + 8 * n + 4 + crc + fixed + 1 + stuff_all - stuff_arb
+def computed(name, data_bps):
+    nom = dat = 0
+    for n, is_fd in PROFILE_FRAMES[name]:
+        if is_fd:
+            a, b = fd_bits(n); nom += a; dat += b
+        else:
+            nom += classic_bits(n)
+    t = nom / 1e6 + dat / data_bps
+    return {"frames_per_cycle": len(PROFILE_FRAMES[name]), "bits_per_cycle": nom + dat,
+            "bus_time_per_cycle_us": round(t * 1e6, 2),
+            "load_pct": {str(r): round(100 * t * r, 2) for r in (250, 500, 1000, 2000)}}
+profiles, agree = {}, True
+def cyclic(cap):
+    f = cap["frames_per_cycle"]
+    return f["sync"] + f["rpdo"] + f["tpdo"]
+for base, cap, is_fd in (("per_joint_classic", classic, False), ("per_joint_fd", fd, True),
+                         ("multi_axis_fd", maxis, True)):
+    if not cap:
+        agree = False
+        continue
+    rates = [x for x in cap["can_fd"]] if is_fd else [None]
+    for x in rates:
+        if is_fd:
+            name = "%s_%dmbit" % (base, x["data_bps"] / 1e6)
+            bits = cap["as_sent"]["nominal_bits_per_cycle_worst"] + cap["as_sent"]["data_bits_per_cycle_worst"]
+            load = x["load_percent_worst"]
+            data_bps = x["data_bps"]
+        else:
+            name = base + "_1mbit"
+            bits = cap["classic_1mbit"]["bits_per_cycle_worst"]
+            load = cap["classic_1mbit"]["load_percent_worst"]
+            data_bps = 1e6
+        c = computed(base, data_bps)
+        e = {"fd": is_fd, "data_bps": int(data_bps), "nominal_bps": 1000000,
+             "frames_per_cycle": round(cyclic(cap), 4), "bits_per_cycle": bits,
+             "load_pct": {r: load[r] for r in ("250", "500", "1000", "2000")},
+             "computed": c}
+        ok = (abs(e["frames_per_cycle"] - c["frames_per_cycle"]) < 1e-9 and
+              abs(bits - c["bits_per_cycle"]) < 0.05 and
+              all(abs(e["load_pct"][r] - c["load_pct"][r]) <= 0.011 for r in e["load_pct"]))
+        e["measured_equals_computed"] = ok
+        agree = agree and ok
+        profiles[name] = e
 res = {
+    "profiles": profiles,
+    "profiles_note": "measured: the cyclic frames (SYNC, RPDO, TPDO) of a candump capture on vcan0 "
+                     "(250 Hz, lockstep), their worst-case bit lengths, arbitration 1 Mbit/s; "
+                     "computed: the same from the profile's frame list; load_pct = bus time per "
+                     "cycle x rate",
     "what": "CAN profile of the PA10-6C (docs/can-profile.md): frames and bits per control "
             "cycle measured from candump captures on vcan0, the bus load they mean, and the "
             "SYNC period jitter of modicasd next to a bare periodic sender",
@@ -91,6 +164,7 @@ res = {
                           for x in fd["can_fd"]],
     },
     "sync_jitter": {},
+    "sync_jitter_multi_axis": {},
     "captures": {"classic": classic, "can_fd": fd},
 }
 for rate in (200, 250, 500, 1000):
@@ -108,7 +182,33 @@ for rate in (200, 250, 500, 1000):
                                  "jitter_p50_s": bare["jitter_s"]["p50"], "jitter_p99_s": bare["jitter_s"]["p99"],
                                  "jitter_max_s": bare["jitter_s"]["max"]},
     }
+for rate in (250, 500, 1000, 2000):
+    rt, st = load("rt_maxis_%d" % rate), stats("rt_maxis_%d" % rate)
+    bare = load("bare_%d" % rate)
+    res["sync_jitter_multi_axis"][str(rate)] = {
+        "period_s": 1.0 / rate,
+        "modicasd": rt and {"cycles": rt["cycles"], "period_median_s": rt["period_s"]["median"],
+                            "jitter_p50_s": rt["jitter_s"]["p50"], "jitter_p99_s": rt["jitter_s"]["p99"],
+                            "jitter_max_s": rt["jitter_s"]["max"],
+                            "executive_overruns": st and st["overruns"],
+                            "executive_cycles": st and st["cycles"],
+                            "faults_at_end": st and st["faults"]},
+        "bare_sender": bare and {"jitter_p50_s": bare["jitter_s"]["p50"],
+                                 "jitter_p99_s": bare["jitter_s"]["p99"]},
+    }
 json.dump(res, open(outp, "w"), indent=2)
+for n, e in profiles.items():
+    print("%-26s %5.2f frames %7.1f bits  load %% 250/500/1000/2000 Hz: %s  (computed %s)%s" % (
+        n, e["frames_per_cycle"], e["bits_per_cycle"], "/".join("%.1f" % e["load_pct"][r] for r in e["load_pct"]),
+        "/".join("%.1f" % e["computed"]["load_pct"][r] for r in e["computed"]["load_pct"]),
+        "" if e["measured_equals_computed"] else "  MISMATCH"))
+for r, v in res["sync_jitter_multi_axis"].items():
+    m = v["modicasd"]
+    print("multi-axis %5s Hz: modicasd p50 %s p99 %s overruns %s" % (
+        r, m and "%.6f" % m["jitter_p50_s"], m and "%.6f" % m["jitter_p99_s"], m and m["executive_overruns"]))
+if not agree:
+    print("bench.sh: measured and computed bus figures differ (or a capture is missing)")
+    sys.exit(1)
 print(json.dumps({k: res[k] for k in ("frames_per_cycle", "bits_per_cycle", "bus_load_percent")}, indent=1))
 for r, v in res["sync_jitter"].items():
     m, b = v["modicasd"], v["bare_sender"]

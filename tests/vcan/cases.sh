@@ -63,3 +63,36 @@ vcase fault_fts_silent "--lockstep --inject 'at 0.3 silent fts 0.2'" "--pace 1" 
    --final-q $HOME_Q --tol 0.01"
 vcase fault_identity "--lockstep --inject 'identity W3'" "" ptp.scn \
   "--exit 3 --log 'drive W3 \\(node 6\\): wrong identity: product code: 0x1018:02 is 0x000a1007, expected 0x000a1006'"
+
+# ---- the multi-axis profile (one CiA 402 device, node 1; CAN FD) -------------------------
+# the same motion and fault cases against pa10-sim --multi-axis; a joint's
+# name in a fault line is its axis, `dev` the device (sim_hal/pa10-sim/faults.h)
+MAXIS_SIM="--lockstep --fd --multi-axis"
+MAXIS_CAN="--can vcan0,fd,lockstep,multi_axis"
+vcase maxis_ptp "$MAXIS_SIM" "$MAXIS_CAN" ptp.scn \
+  "--exit 0 --no-fault --final-q $HOME_Q --tol 0.01 --cycles --fd --multi-axis --after-exit"
+vcase maxis_ptp_mujoco "$MAXIS_SIM --backend mujoco" "$MAXIS_CAN" ptp.scn \
+  "--exit 0 --no-fault --final-q $HOME_Q --tol 0.1 --cycles --fd --multi-axis --after-exit"
+vcase maxis_fault_emcy "$MAXIS_SIM --inject 'at 0.3 emcy S2 0x2310'" "$MAXIS_CAN" recover.scn \
+  "--exit 0 --fault DRIVE --inject-t 0.3 --within 0.004 --reaction brakes --reset-ok-at 0.7 \
+   --final-q $HOME_Q --tol 0.01 --log 'axis S2 \\(node 1, axis 2\\): EMCY 0x2310 continuous over-current'"
+vcase maxis_fault_silent_axis "$MAXIS_SIM --inject 'at 0.3 silent E1 0.5'" "$MAXIS_CAN --pace 1" \
+  recover_late.scn \
+  "--exit 0 --fault DRIVE --inject-t 0.3 --within 0.012 --reaction brakes --reset-fails-at 0.75 \
+   --reset-ok-at 1.0 --final-q $HOME_Q --tol 0.01 --log 'axis E1 \\(node 1, axis 3\\): TPDO stale'"
+vcase maxis_fault_silent_dev "$MAXIS_SIM --inject 'at 0.3 silent dev 0.5'" "$MAXIS_CAN --pace 1" \
+  recover_late.scn \
+  "--exit 0 --fault DRIVE --inject-t 0.3 --within 0.012 --reaction brakes --reset-fails-at 0.75 \
+   --reset-ok-at 1.0 --final-q $HOME_Q --tol 0.01 \
+   --log 'axis S1 \\(node 1, axis 1\\): (no TPDO for 3 cycles|heartbeat lost)'"
+vcase maxis_fault_heartbeat "$MAXIS_SIM --inject 'at 0.3 heartbeat-stop dev 0.5'" "$MAXIS_CAN --pace 1" \
+  recover_late.scn \
+  "--exit 0 --fault DRIVE --inject-t 0.3 --within 0.30 --reaction brakes --reset-fails-at 0.75 \
+   --reset-ok-at 1.0 --final-q $HOME_Q --tol 0.01 --log 'axis S1 \\(node 1, axis 1\\): heartbeat lost'"
+vcase maxis_fault_drop_rpdo "$MAXIS_SIM --inject 'at 0.3 drop-rpdo W1 3'" "$MAXIS_CAN" recover.scn \
+  "--exit 0 --fault DRIVE_WATCHDOG --inject-t 0.3 --within 0.016 --reaction brakes --reset-ok-at 0.7 \
+   --final-q $HOME_Q --tol 0.01 --log 'axis W1 \\(node 1, axis 4\\): EMCY 0x8250 RPDO timeout' \
+   --sim-log 'W1 EMCY 0x8250'"
+vcase maxis_fault_busoff "$MAXIS_SIM --inject 'at 0.3 bus-off 2.0'" "$MAXIS_CAN" long.scn \
+  "--exit 1 --fault HAL_READ --inject-t 0.3 --within 0.004 --reaction brakes \
+   --fatal-within 0.044 --log 'bus: bus-off'"

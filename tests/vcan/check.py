@@ -9,7 +9,7 @@ status 0 if all hold, 1 otherwise.
            [--reaction brakes|ramp] [--reset-fails-at T] [--reset-ok-at T]
            [--final-q DEG,..x6 --tol DEG] [--log REGEX]... [--cycles]
            [--after-exit] [--sync-period S] [--missing-tpdo NODE:N]
-           [--fd] [--tpdo-node-gap NODE]
+           [--fd] [--multi-axis] [--tpdo-node-gap NODE]
 
 Times are executive time [s] (tick x period). Fault NAMES as in
 firmware/core/runtime.h (DRIVE, DRIVE_WATCHDOG, HAL_READ, HAL_WRITE, FTS,
@@ -119,6 +119,8 @@ def main(argv=None):
     ap.add_argument("--sync-period", type=float)
     ap.add_argument("--missing-tpdo", action="append", default=[], help="NODE:N TPDOs of NODE missing")
     ap.add_argument("--fd", action="store_true", help="PDOs are CAN FD frames (group RPDO)")
+    ap.add_argument("--multi-axis", action="store_true",
+                    help="the multi-axis profile: per cycle one 48-byte RPDO 0x201 and one 48-byte TPDO 0x181")
     ap.add_argument("--period", type=float, default=0.004)
     a = ap.parse_args(argv)
 
@@ -208,7 +210,7 @@ def main(argv=None):
             ok(lat <= a.fatal_within + 1e-9, "FATAL %.3f s after the injection (limit %.3f s)" % (lat, a.fatal_within))
             ok(tel[-1]["state"] == SYS_EXIT, "the run ended in EXIT")
 
-    if a.cycles or a.after_exit or a.sync_period or a.missing_tpdo or a.fd:
+    if a.cycles or a.after_exit or a.sync_period or a.missing_tpdo or a.fd or a.multi_axis:
         check_bus(a, frames, tel)
 
     print("%s: %s" % (os.path.basename(d.rstrip("/")), "PASS" if not failures else "FAIL (%d)" % len(failures)))
@@ -251,6 +253,16 @@ def check_bus(a, frames, tel):
         last_k = min(len(syncs) - 1, cycles if cycles else len(syncs) - 1)
         for k in range(last_k):
             seg = data[syncs[k] + 1:syncs[k + 1]]
+            if a.multi_axis:
+                # one device: its RPDO and TPDO, nothing to or from nodes 2..6
+                r = sum(1 for f in seg if f[1] == 0x201 and f[2] == 48 and f[3])
+                t = sum(1 for f in seg if f[1] == 0x181 and f[2] == 48 and f[3])
+                tpdo_count[1] += t
+                others = sum(1 for f in seg if f[1] in (0x200,) or 0x202 <= f[1] <= 0x206
+                             or 0x182 <= f[1] <= 0x186)
+                bad_rpdo += r != 1 or others != 0
+                bad_tpdo += t != 1 and 1 not in missing
+                continue
             for n in range(1, 7):
                 if a.fd:
                     r = sum(1 for f in seg if f[1] == 0x200 and f[2] == 48 and f[3])
@@ -262,8 +274,9 @@ def check_bus(a, frames, tel):
                     bad_rpdo += 1
                 if t != 1 and n not in missing:
                     bad_tpdo += 1
-        ok(bad_rpdo == 0, "exactly one RPDO per drive per cycle (%d exceptions)" % bad_rpdo)
-        ok(bad_tpdo == 0, "exactly one TPDO per drive per cycle (%d exceptions)" % bad_tpdo)
+        unit = "the device" if a.multi_axis else "drive"
+        ok(bad_rpdo == 0, "exactly one RPDO per %s per cycle (%d exceptions)" % (unit, bad_rpdo))
+        ok(bad_tpdo == 0, "exactly one TPDO per %s per cycle (%d exceptions)" % (unit, bad_tpdo))
         for n, c in missing.items():
             lost = last_k - tpdo_count[n]
             ok(lost == c, "node %d: %d TPDOs missing (expected %d)" % (n, lost, c))
@@ -293,7 +306,7 @@ def check_bus(a, frames, tel):
         for f in after:
             if 0x700 < f[1] <= 0x77F:
                 last_hb[f[1]] = f[4][:2]
-        ok(len(last_hb) == 7 and set(last_hb.values()) == {"7F"},
+        ok(len(last_hb) == (2 if a.multi_axis else 7) and set(last_hb.values()) == {"7F"},
            "every node's last heartbeat says pre-operational (%s)" % sorted(last_hb.items()))
 
 
