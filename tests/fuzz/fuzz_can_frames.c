@@ -237,7 +237,7 @@ static void fuzz_emcy(const uint8_t *d, size_t n)
     for (int i = 4; i < 8; i++)
         CHECK(e.data[i] == 0);
     /* the master's line for it names the node and the code */
-    can_fault_event ev = { CANF_EMCY, 3, code, 0, 0 };
+    can_fault_event ev = { CANF_EMCY, 3, code, 0, 0, 0 };
     char line[160];
     int w = can_fault_format(&ev, line, sizeof(line));
     CHECK(w > 0 && (size_t)w < sizeof(line) && strlen(line) == (size_t)w);
@@ -274,7 +274,8 @@ static void fuzz_error_frame(const uint8_t *d, size_t n)
     /* every cause with any node, code and detail fits its line */
     char line[160];
     for (int c = 0; c <= CANF__COUNT; c++) {
-        can_fault_event e = { (can_fault_cause)c, d[0], (uint16_t)le(d + 1, 2), le(d + 1, 4), 0 };
+        can_fault_event e = { (can_fault_cause)c, d[0], (uint16_t)le(d + 1, 2), le(d + 1, 4), 0,
+                              (uint8_t)(d[0] & 7) };
         int w = can_fault_format(&e, line, sizeof(line));
         CHECK(w > 0 && (size_t)w < sizeof(line) && strlen(line) == (size_t)w);
     }
