@@ -114,17 +114,17 @@ for base, cap, is_fd in (("per_joint_classic", classic, False), ("per_joint_fd",
         if is_fd:
             name = "%s_%dmbit" % (base, x["data_bps"] / 1e6)
             bits = cap["as_sent"]["nominal_bits_per_cycle_worst"] + cap["as_sent"]["data_bits_per_cycle_worst"]
-            load = x["load_percent_worst"]
+            lp = x["load_percent_worst"]
             data_bps = x["data_bps"]
         else:
             name = base + "_1mbit"
             bits = cap["classic_1mbit"]["bits_per_cycle_worst"]
-            load = cap["classic_1mbit"]["load_percent_worst"]
+            lp = cap["classic_1mbit"]["load_percent_worst"]
             data_bps = 1e6
         c = computed(base, data_bps)
         e = {"fd": is_fd, "data_bps": int(data_bps), "nominal_bps": 1000000,
              "frames_per_cycle": round(cyclic(cap), 4), "bits_per_cycle": bits,
-             "load_pct": {r: load[r] for r in ("250", "500", "1000", "2000")},
+             "load_pct": {r: lp[r] for r in ("250", "500", "1000", "2000")},
              "computed": c}
         ok = (abs(e["frames_per_cycle"] - c["frames_per_cycle"]) < 1e-9 and
               abs(bits - c["bits_per_cycle"]) < 0.05 and
