@@ -858,7 +858,30 @@ TEST_F(CanMultiAxis, WrongOrMissingDeviceFailsTheStartUpNamingIt) {
   CanRun m = runCan("@1 EXIT\n", {"silent dev"}, true, kMaxis);
   EXPECT_NE(m.r.error.find("open failed"), std::string::npos);
   EXPECT_NE(m.err.find("multi-axis device (node 1): no boot-up message"), std::string::npos) << m.err;
-  // a per-joint master finds the device's product code at node 1, not a drive's
-  CanRun pj = runCan("@1 EXIT\n", {}, true, "vcan0,fd");
-  EXPECT_EQ(pj.r.rc, 0);
+}
+
+// A master of the other profile stops at start-up, naming why.
+TEST_F(CanMultiAxis, AMasterOfTheOtherProfileStopsAtStartUp) {
+  auto run = [&](bool sim_maxis, const char *spec) {
+    FakeBus &b = bus_;
+    EXPECT_EQ(can_test::install(b, {}, true, kDt, sim_maxis), "");
+    captureStderr();
+    RunResult r = runScenario("pa10_can", "@1 EXIT\n", [&](modicas_config &c) {
+      std::strcpy(c.can_iface, spec);
+      c.rate_hz = kRate;
+    });
+    std::string err = capturedStderr();
+    can_test::uninstall(b);
+    EXPECT_NE(r.error.find("open failed"), std::string::npos) << r.error;
+    return err;
+  };
+  // per-joint master, multi-axis device: nodes 2..6 never boot
+  std::string e1 = run(true, "vcan0,fd");
+  EXPECT_NE(e1.find("drive S2 (node 2): no boot-up message"), std::string::npos) << e1;
+  // multi-axis master, six drives: node 1 is a single drive
+  std::string e2 = run(false, "vcan0,fd,multi_axis");
+  EXPECT_NE(e2.find("multi-axis device (node 1): wrong identity: product code: 0x1018:02 is "
+                    "0x000a1006, expected 0x000a1060"),
+            std::string::npos)
+      << e2;
 }
