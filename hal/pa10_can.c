@@ -112,6 +112,8 @@ typedef struct {
     uint8_t sync_counter;        /* of the last SYNC sent (0: none yet) */
     uint8_t set_counter;
     uint8_t sync_outstanding;    /* a SYNC was sent since the last evaluation */
+    uint8_t fts_every;           /* the FT sample answers every n-th SYNC (1 up to 1 kHz) */
+    uint8_t fts_due;             /* ... and the last SYNC is one of them */
     uint64_t cycle;
     uint64_t t0_ns;
     uint8_t bus_off, passive;
@@ -467,7 +469,7 @@ static int all_answered(pa10_data *d)
     for (int j = 0; j < CANP_NUM_DRIVES; j++)
         if (!d->drive[j].fresh && !lost(&d->drive[j]))
             return 0;
-    return d->fts.fresh || lost(&d->fts);
+    return !d->fts_due || d->fts.fresh || lost(&d->fts);
 }
 
 static int all_answered_strict(pa10_data *d)
@@ -478,9 +480,9 @@ static int all_answered_strict(pa10_data *d)
     return d->fts.fresh;
 }
 
-static void evaluate(pa10_data *d, node_link *l, uint64_t now, int is_drive)
+static void evaluate(pa10_data *d, node_link *l, uint64_t now, int is_drive, int expected)
 {
-    if (d->sync_outstanding) {
+    if (d->sync_outstanding && expected) {
         if (l->fresh) {
             l->missed = 0;
         } else {
@@ -527,8 +529,8 @@ static int pa10_robot_read(hal_instance *inst, hal_robot_state *st)
     drain(d);
     uint64_t now = now_ns(d);
     for (int j = 0; j < CANP_NUM_DRIVES; j++)
-        evaluate(d, &d->drive[j], now, 1);
-    evaluate(d, &d->fts, now, 0);
+        evaluate(d, &d->drive[j], now, 1, 1);
+    evaluate(d, &d->fts, now, 0, d->fts_due);
     d->sync_outstanding = 0;
 
     memset(st, 0, sizeof(*st));
@@ -595,6 +597,9 @@ static int send_cycle(pa10_data *d, const hal_robot_command *c)
     }
     /* the SYNC last: the drives act on the set points received before it */
     d->sync_counter = canp_sync_next(d->sync_counter);
+    /* the FT node's SYNC start value is 1 and n divides 240: it answers the
+     * SYNCs with counter 1, 1 + n, ... */
+    d->fts_due = d->fts_every <= 1 || (d->sync_counter - 1u) % d->fts_every == 0;
     canp_sync_msg(d->sync_counter, d->spec.fd, &m);
     for (int j = 0; j < CANP_NUM_DRIVES; j++)
         d->drive[j].fresh = d->drive[j].stale_seen = 0;
@@ -692,8 +697,9 @@ static void step(cfg_script *sc, uint8_t op, uint16_t index, uint8_t sub, uint8_
     sc->s[sc->n++] = (cfg_step){ op, size, sub, index, value, mask, store, what };
 }
 
-static void map_pdo(cfg_script *sc, uint16_t comm, uint16_t map, uint32_t cob, uint8_t type,
-                    const uint32_t *entries, int n)
+/* start: the TPDO's SYNC start value (:6; 0 = not written) */
+static void map_pdo_start(cfg_script *sc, uint16_t comm, uint16_t map, uint32_t cob, uint8_t type,
+                          const uint32_t *entries, int n, uint8_t start)
 {
     step(sc, STEP_WRITE, comm, 1, 4, cob | CANP_COB_PDO_DISABLED, 0, NULL, "PDO COB-ID (disable)");
     step(sc, STEP_WRITE, map, 0, 1, 0, 0, NULL, "PDO mapping count (clear)");
@@ -701,7 +707,15 @@ static void map_pdo(cfg_script *sc, uint16_t comm, uint16_t map, uint32_t cob, u
         step(sc, STEP_WRITE, map, (uint8_t)(i + 1), 4, entries[i], 0, NULL, "PDO mapping entry");
     step(sc, STEP_WRITE, map, 0, 1, (uint32_t)n, 0, NULL, "PDO mapping count");
     step(sc, STEP_WRITE, comm, 2, 1, type, 0, NULL, "PDO transmission type");
+    if (start)
+        step(sc, STEP_WRITE, comm, 6, 1, start, 0, NULL, "PDO SYNC start value");
     step(sc, STEP_WRITE, comm, 1, 4, cob, 0, NULL, "PDO COB-ID (enable)");
+}
+
+static void map_pdo(cfg_script *sc, uint16_t comm, uint16_t map, uint32_t cob, uint8_t type,
+                    const uint32_t *entries, int n)
+{
+    map_pdo_start(sc, comm, map, cob, type, entries, n, 0);
 }
 
 static void common_steps(pa10_data *d, cfg_script *sc, uint32_t type, uint32_t product,
@@ -827,8 +841,8 @@ static void build_fts_script(pa10_data *d, cfg_script *sc)
             CANP_MAP(CANP_OD_FTS_STATUS, 0, 8), CANP_MAP(CANP_OD_FTS_SWITCHES, 0, 8),
             CANP_MAP(CANP_OD_FTS_SAMPLE, 0, 8), CANP_MAP(0x0005, 0, 8),
         };
-        map_pdo(sc, CANP_OD_TPDO1_COMM, CANP_OD_TPDO1_MAP, CANP_COB_TPDO1 + CANP_NODE_FTS, 1, m1,
-                10);
+        map_pdo_start(sc, CANP_OD_TPDO1_COMM, CANP_OD_TPDO1_MAP, CANP_COB_TPDO1 + CANP_NODE_FTS,
+                      d->fts_every, m1, 10, d->fts_every > 1 ? 1 : 0);
         step(sc, STEP_WRITE, CANP_OD_TPDO2_COMM, 1, 4,
              (CANP_COB_TPDO2 + CANP_NODE_FTS) | CANP_COB_PDO_DISABLED, 0, NULL,
              "TPDO2 COB-ID (disabled in CAN FD)");
@@ -843,8 +857,10 @@ static void build_fts_script(pa10_data *d, cfg_script *sc)
             CANP_MAP(CANP_OD_FTS_RAW, 6, 16), CANP_MAP(CANP_OD_FTS_SWITCHES, 0, 8),
             CANP_MAP(CANP_OD_FTS_SAMPLE, 0, 8),
         };
-        map_pdo(sc, CANP_OD_TPDO1_COMM, CANP_OD_TPDO1_MAP, CANP_COB_TPDO1 + CANP_NODE_FTS, 1, m1, 5);
-        map_pdo(sc, CANP_OD_TPDO2_COMM, CANP_OD_TPDO2_MAP, CANP_COB_TPDO2 + CANP_NODE_FTS, 1, m2, 5);
+        map_pdo_start(sc, CANP_OD_TPDO1_COMM, CANP_OD_TPDO1_MAP, CANP_COB_TPDO1 + CANP_NODE_FTS,
+                      d->fts_every, m1, 5, d->fts_every > 1 ? 1 : 0);
+        map_pdo(sc, CANP_OD_TPDO2_COMM, CANP_OD_TPDO2_MAP, CANP_COB_TPDO2 + CANP_NODE_FTS,
+                d->fts_every, m2, 5);
     }
     for (int i = 0; i < 6; i++)
         step(sc, STEP_STORE, CANP_OD_FTS_SCALE, (uint8_t)(i + 1), 4, 0, 0, &d->fts_scale_bits[i],
@@ -1016,6 +1032,15 @@ static int pa10_open(hal_instance *inst, const hal_options *opt)
     }
     d->period = opt->control_period;
     d->period_us = (uint32_t)llround(opt->control_period * 1e6);
+    /* the FT sensor samples at 1 kHz at most: above that it answers every
+     * n-th SYNC, n the smallest divisor of the SYNC counter's 240 with
+     * n x period >= 1 ms (2 at 2 kHz); CAN FD only (classic CAN does not
+     * reach 1 kHz, and its two FT halves would need two start values) */
+    d->fts_every = 1;
+    while (d->spec.fd && (d->fts_every * d->period_us < 1000u ||
+                          CANP_SYNC_OVERFLOW % d->fts_every != 0))
+        d->fts_every++;
+    d->fts_due = 1;
     for (int j = 0; j < CANP_NUM_DRIVES; j++) {
         d->drive[j].node = d->spec.multi_axis ? (uint8_t)CANP_NODE_MAXIS : CANP_NODE_DRIVE(j);
         d->drive[j].axis = d->spec.multi_axis ? (uint8_t)(j + 1) : 0;

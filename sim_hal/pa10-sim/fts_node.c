@@ -52,6 +52,11 @@ void fts_node_init(fts_node *f, int fd_capable)
     od_add(o, CANP_OD_FTS_SWITCHES, 0, OD_U8, OD_R | OD_MAP, &f->switches, 1, 0, NULL,
            "enabling switches");
     od_add(o, CANP_OD_FTS_SAMPLE, 0, OD_U8, OD_R | OD_MAP, &f->sample, 1, 0, NULL, "sample counter");
+    /* TPDO1's SYNC start value: with transmission type n > 1 (control
+     * rates above 1 kHz: the sensor samples at 1 kHz at most) it fixes
+     * which SYNCs the sample answers */
+    od_add(o, CANP_OD_TPDO1_COMM, 6, OD_U8, OD_RW, &f->base.tpdo[0].sync_start, 0, 240, NULL,
+           "SYNC start value");
     fts_node_reset(f);
 }
 
@@ -60,6 +65,7 @@ void fts_node_reset(fts_node *f)
     node_pdo t[2];
     pdo_defaults(t);
     node_base_reset_comm(&f->base, NULL, t);
+    f->base.tpdo[0].n_sub = 6; /* :6 SYNC start value */
     for (int i = 0; i < 6; i++) {
         f->raw[i] = 0;
         f->scale[i] = (float)(i < 3 ? CANP_FTS_FORCE_SCALE : CANP_FTS_TORQUE_SCALE);
@@ -99,6 +105,7 @@ int fts_node_sync(fts_node *f, uint8_t counter, const hal_fts_sample *s, int sam
         f->status |= CANP_FTS_ST_SATURATED;
     f->switches = s->switches;
     f->sample = counter;
+    f->base.sync_counter = counter;
     int n = 0;
     for (int k = 0; k < 2; k++)
         if (node_base_tpdo(&f->base, k, fd_frames, &out[n]))

@@ -161,6 +161,8 @@ int node_base_nmt(node_base *b, uint8_t cmd, int *reset_node)
     switch (cmd) {
     case CANP_NMT_START:
         b->nmt = CANP_NMT_OPERATIONAL;
+        for (int k = 0; k < 2; k++)
+            b->tpdo[k].started = b->tpdo[k].sync_count = 0;
         return 0;
     case CANP_NMT_STOP:
         b->nmt = CANP_NMT_STOPPED;
@@ -199,8 +201,14 @@ int node_base_tpdo(node_base *b, int k, int fd_frames, can_msg *m)
     uint8_t every = p->type == 0 ? 1 : p->type;
     if (every > 240)
         return 0; /* event-driven types are not used by the profile */
-    if (++p->sync_count < every)
+    if (p->sync_start && !p->started) {
+        /* CiA 301 SYNC start value: the phase of an every-n-th TPDO */
+        if (b->sync_counter != p->sync_start)
+            return 0;
+        p->started = 1;
+    } else if (++p->sync_count < every) {
         return 0;
+    }
     p->sync_count = 0;
     memset(m, 0, sizeof(*m));
     m->id = p->cob & 0x7FFu;

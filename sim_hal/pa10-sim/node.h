@@ -38,6 +38,9 @@ typedef struct {
     uint8_t n;                  /* number of mapped objects (0x1x00:0 of the mapping) */
     uint32_t map[NODE_MAP_CAP];
     uint8_t sync_count;         /* SYNCs since the last transmission */
+    uint8_t sync_start;         /* TPDO :6 SYNC start value: first sent at the SYNC with this
+                                   counter, then every type-th (0: from the first SYNC on) */
+    uint8_t started;            /* the start SYNC has come (since NMT start) */
 } node_pdo;
 
 typedef struct {
@@ -55,6 +58,7 @@ typedef struct {
     uint32_t product_default;
     uint8_t sync_overflow;
     uint8_t has_rpdo, ntpdo;
+    uint8_t sync_counter;       /* counter of the SYNC being answered (set by the node) */
     uint8_t max_map;            /* mapping entries per PDO (NODE_MAX_MAP; set before the first reset_comm) */
     node_pdo rpdo;
     node_pdo tpdo[2];

@@ -885,3 +885,41 @@ TEST_F(CanMultiAxis, AMasterOfTheOtherProfileStopsAtStartUp) {
             std::string::npos)
       << e2;
 }
+
+// At 2 kHz the FT sensor (1 kHz at most) answers every second SYNC: the
+// master writes transmission type 2 with SYNC start value 1 (CiA 301), so
+// the sample comes with the SYNCs of odd counter; no FT fault, the motion
+// as at 250 Hz.
+TEST_F(CanMultiAxis, At2kHzTheFtSampleAnswersEverySecondSync) {
+  FakeBus &b = bus_;
+  const double dt = 0.0005;
+  ASSERT_EQ(can_test::install(b, {}, true, dt, true), "");
+  captureStderr();
+  RunResult r = runScenario("pa10_can", kPtpScn, [&](modicas_config &c) {
+    std::strcpy(c.can_iface, kMaxis);
+    c.rate_hz = 2000;
+  });
+  std::string err = capturedStderr();
+  auto log = b.log;
+  can_test::uninstall(b);
+  ASSERT_EQ(r.rc, 0) << r.fault_reason << err;
+  bool type2 = false, start1 = false;
+  int syncs = 0, fts = 0, odd = 0;
+  for (const auto &f : log) {
+    if (f.from_master && f.m.id == CANP_COB_SDO_RX + CANP_NODE_FTS && f.m.data[0] == 0x2F &&
+        can_get_u16(f.m.data + 1) == 0x1800) {
+      if (f.m.data[3] == 2 && f.m.data[4] == 2) type2 = true;
+      if (f.m.data[3] == 6 && f.m.data[4] == 1) start1 = true;
+    }
+    if (f.from_master && f.m.id == CANP_COB_SYNC) syncs++;
+    if (!f.from_master && f.m.id == CANP_COB_TPDO1 + CANP_NODE_FTS) {
+      fts++;
+      if (f.m.data[14] % 2 == 1) odd++;  // the sample counter = its SYNC's counter
+    }
+  }
+  EXPECT_TRUE(type2 && start1);
+  EXPECT_NEAR(fts, syncs / 2.0, 2.0);
+  EXPECT_EQ(odd, fts);
+  const double want[6] = {20, 20, 80, 10, 50, 10};
+  EXPECT_LT(finalDev(r, want), 0.01);
+}
