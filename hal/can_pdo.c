@@ -217,3 +217,41 @@ int16_t canp_raw_to_counts(double raw, double scale, int *sat)
     }
     return sat_i16(raw / scale, sat);
 }
+
+void canp_pack_maxis_rx(const canp_drive_rx rx[6], uint8_t out[32])
+{
+    uint8_t cmd = (uint8_t)(rx[0].pa10 & CANP_PA10_SERVO_ON);
+    for (int k = 0; k < 6; k++) {
+        int32_t v = rx[k].target_velocity;
+        if (v > CANP_I24_MAX)
+            v = CANP_I24_MAX;
+        if (v < -CANP_I24_MAX)
+            v = -CANP_I24_MAX;
+        uint32_t u = (uint32_t)v;
+        can_put_u16(out + 5 * k, rx[k].controlword);
+        out[5 * k + 2] = (uint8_t)u;
+        out[5 * k + 3] = (uint8_t)(u >> 8);
+        out[5 * k + 4] = (uint8_t)(u >> 16);
+        if (rx[k].pa10 & CANP_PA10_BRAKE_RELEASE)
+            cmd |= (uint8_t)CANP_MAXIS_BRAKE(k);
+    }
+    out[30] = cmd;
+    out[31] = rx[0].counter;
+}
+
+int canp_unpack_maxis_rx(const uint8_t *in, unsigned len, canp_drive_rx rx[6])
+{
+    memset(rx, 0, 6 * sizeof(*rx));
+    if (len < CANP_MAXIS_RPDO_LEN)
+        return -1;
+    for (int k = 0; k < 6; k++) {
+        uint32_t u = (uint32_t)in[5 * k + 2] | (uint32_t)in[5 * k + 3] << 8 |
+                     (uint32_t)in[5 * k + 4] << 16;
+        rx[k].controlword = can_get_u16(in + 5 * k);
+        rx[k].target_velocity = (u & 0x800000u) ? (int32_t)(u | 0xFF000000u) : (int32_t)u;
+        rx[k].pa10 = (uint8_t)((in[30] & CANP_PA10_SERVO_ON) |
+                               ((in[30] & CANP_MAXIS_BRAKE(k)) ? CANP_PA10_BRAKE_RELEASE : 0));
+        rx[k].counter = in[31];
+    }
+    return 0;
+}

@@ -62,6 +62,15 @@ typedef struct {
 #define CANP_DRIVE_PDO_LEN 8
 #define CANP_GROUP_RPDO_LEN (8 * 6)
 #define CANP_FTS_FD_LEN 16
+#define CANP_MAXIS_RPDO_LEN 32
+
+/* The multi-axis device's RPDO (32 bytes): axis k at 5k: controlword (2),
+ * target velocity INTEGER24 [urad/s] (3, saturated at +-CANP_I24_MAX);
+ * byte 30 command (bit 0 servo-ON: of rx[0]; bit 1+k brake release of axis
+ * k), byte 31 set point counter (rx[0]'s). Unpack: rx[k].pa10 and .counter
+ * from those two bytes. */
+void canp_pack_maxis_rx(const canp_drive_rx rx[6], uint8_t out[32]);
+int canp_unpack_maxis_rx(const uint8_t *in, unsigned len, canp_drive_rx rx[6]);
 
 void canp_pack_drive_rx(const canp_drive_rx *rx, uint8_t out[8]);
 int canp_unpack_drive_rx(const uint8_t *in, unsigned len, canp_drive_rx *rx);

@@ -580,11 +580,17 @@ static int send_cycle(pa10_data *d, const hal_robot_command *c)
         /* per joint: the group RPDO 0x200 that every drive maps its slot
          * of; multi-axis: the device's own RPDO1 with the same six slots */
         memset(&m, 0, sizeof(m));
-        m.id = d->spec.multi_axis ? CANP_COB_RPDO1 + CANP_NODE_MAXIS : CANP_COB_RPDO_GROUP;
-        m.len = CANP_GROUP_RPDO_LEN;
         m.flags = CAN_MSG_FD | CAN_MSG_BRS;
-        for (int j = 0; j < CANP_NUM_DRIVES; j++)
-            canp_pack_drive_rx(&rx[j], m.data + 8 * j);
+        if (d->spec.multi_axis) {
+            m.id = CANP_COB_RPDO1 + CANP_NODE_MAXIS;
+            m.len = CANP_MAXIS_RPDO_LEN;
+            canp_pack_maxis_rx(rx, m.data);
+        } else {
+            m.id = CANP_COB_RPDO_GROUP;
+            m.len = CANP_GROUP_RPDO_LEN;
+            for (int j = 0; j < CANP_NUM_DRIVES; j++)
+                canp_pack_drive_rx(&rx[j], m.data + 8 * j);
+        }
         failed |= send_msg(d, &m) != 0;
     } else {
         for (int j = 0; j < CANP_NUM_DRIVES; j++) {
@@ -810,18 +816,18 @@ static void build_maxis_script(pa10_data *d, cfg_script *sc)
     for (int k = 0; k < CANP_NUM_DRIVES; k++)
         step(sc, STEP_CHECK, CANP_AXIS_OBJ(CANP_OD_AXIS_DEVICE_TYPE, k), 0, 4,
              CANP_DRIVE_DEVICE_TYPE, 0xFFFFFFFFu, NULL, "device type of an axis");
-    uint32_t rmap[4 * CANP_NUM_DRIVES], tmap[3 * CANP_NUM_DRIVES];
+    uint32_t rmap[2 * CANP_NUM_DRIVES + 2], tmap[3 * CANP_NUM_DRIVES];
     for (int k = 0; k < CANP_NUM_DRIVES; k++) {
-        rmap[4 * k + 0] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_CONTROLWORD, k), 0, 16);
-        rmap[4 * k + 1] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_TARGET_VELOCITY, k), 0, 32);
-        rmap[4 * k + 2] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_PA10_COMMAND, k), 0, 8);
-        rmap[4 * k + 3] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_PA10_COUNTER, k), 0, 8);
+        rmap[2 * k + 0] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_CONTROLWORD, k), 0, 16);
+        rmap[2 * k + 1] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_TARGET_VELOCITY_24, k), 0, 24);
         tmap[3 * k + 0] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_STATUSWORD, k), 0, 16);
         tmap[3 * k + 1] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_POSITION_ACTUAL, k), 0, 32);
         tmap[3 * k + 2] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_VELOCITY_SHORT, k), 0, 16);
     }
+    rmap[2 * CANP_NUM_DRIVES] = CANP_MAP(CANP_OD_MAXIS_COMMAND, 0, 8);
+    rmap[2 * CANP_NUM_DRIVES + 1] = CANP_MAP(CANP_OD_MAXIS_COUNTER, 0, 8);
     map_pdo(sc, CANP_OD_RPDO1_COMM, CANP_OD_RPDO1_MAP, CANP_COB_RPDO1 + CANP_NODE_MAXIS, 1, rmap,
-            4 * CANP_NUM_DRIVES);
+            2 * CANP_NUM_DRIVES + 2);
     map_pdo(sc, CANP_OD_TPDO1_COMM, CANP_OD_TPDO1_MAP, CANP_COB_TPDO1 + CANP_NODE_MAXIS, 1, tmap,
             3 * CANP_NUM_DRIVES);
     for (int k = 0; k < CANP_NUM_DRIVES; k++)

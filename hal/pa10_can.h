@@ -13,7 +13,7 @@
  *                 switch for PDOs and SYNC (the interface needs MTU 72)
  *       per_joint the profile: six single-axis drives, nodes 1..6 (default)
  *       multi_axis the profile: one CiA 402 multi-axis device, node 1, axis k's
- *                 objects at +k x 0x800; one 48-byte RPDO and one 48-byte
+ *                 objects at +k x 0x800; one 32-byte RPDO and one 48-byte
  *                 TPDO per cycle for all six joints (needs fd)
  *       lockstep  for --clock sim against virtual drives: robot_read waits
  *                 (up to 250 ms) until every node has answered the last

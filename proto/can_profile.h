@@ -25,8 +25,9 @@
  * PA10's servo controller is one unit for all axes). Axis k's objects are
  * the single-axis ones offset by k x 0x800 (CANP_AXIS_OBJ): CiA 402's rule
  * for 0x6000..0x67FF, applied to the manufacturer objects 0x2000..0x2003 too.
- * Per control cycle: RPDO1 0x201 (48 bytes: the six per-axis RPDO payloads
- * in axis order), SYNC, TPDO1 0x181 (48 bytes: the six per-axis TPDO
+ * Per control cycle: RPDO1 0x201 (32 bytes: per axis controlword and target
+ * velocity as INTEGER24, then one command byte with servo-ON and the six
+ * brake bits and one set point counter), SYNC, TPDO1 0x181 (48 bytes: the six per-axis TPDO
  * payloads), FT TPDO1 0x190 (16 bytes): 4 frames instead of 9 (FD) or 15.
  * EMCY of the device: byte 4 names the axis (1..6; 0: the device).
  *
@@ -52,6 +53,12 @@
 #define CANP_AXIS_OBJ(idx, k) ((uint16_t)((idx) + CANP_AXIS_OFFSET * (unsigned)(k)))
 #define CANP_OD_AXIS_DEVICE_TYPE 0x67FFu   /* + k x 0x800: device type of axis k (CiA 402) */
 #define CANP_EMCY_AXIS_BYTE 4              /* EMCY byte naming the axis (1..6) */
+/* its compact RPDO (32 bytes): per axis controlword + 0x2004, then 0x2010, 0x2011 */
+#define CANP_OD_TARGET_VELOCITY_24 0x2004u /* + k x 0x800: INTEGER24 view of 0x60FF [urad/s] */
+#define CANP_OD_MAXIS_COMMAND 0x2010u      /* u8: bit 0 servo-ON, bit 1+k brake release of axis k */
+#define CANP_OD_MAXIS_COUNTER 0x2011u      /* u8: set point counter of the device */
+#define CANP_MAXIS_BRAKE(k) (1u << (1 + (k)))
+#define CANP_I24_MAX 8388607               /* INTEGER24: +-8.39 rad/s in urad/s */
 
 /* ---- COB-IDs (CiA 301 pre-defined connection set) ------------------------------ */
 

@@ -76,7 +76,7 @@ def main():
     add("Comments", [["Lines", "5"],
                      ["Line1", "PA10-6C servo controller of the modicas project, node 1: one CiA 402 device, axes 1..6 = joints S1 S2 E1 W1 W2 W3."],
                      ["Line2", "Axis k (0..5): CiA 402 objects 0x6000..0x67FF and the manufacturer objects 0x2000..0x2003 at index + k x 0x800; 0x67FF + k x 0x800 its device type."],
-                     ["Line3", "CAN FD only: RPDO1 0x201 (48 bytes: per axis controlword, target velocity, PA10 command, set point counter), TPDO1 0x181 (48 bytes: per axis statusword, position, velocity 16 bit)."],
+                     ["Line3", "CAN FD only: RPDO1 0x201 (32 bytes: per axis controlword and target velocity 24 bit 0x2004, then device command 0x2010 and counter 0x2011), TPDO1 0x181 (48 bytes: per axis statusword, position, velocity 16 bit)."],
                      ["Line4", "Per-axis semantics as pa10_drive.eds (servo-ON and brake release in every set point, 3 SYNCs without one: FAULT, brake, EMCY 0x8250); EMCY byte 4 = the axis 1..6 (0: the device)."],
                      ["Line5", "Defaults of 0x607D and 0x607F are each axis's own joint's data sheet values."]])
     add("MandatoryObjects", get(drive, "MandatoryObjects"))
@@ -85,14 +85,15 @@ def main():
     manu = [int(v, 16) for k, v in get(drive, "ManufacturerObjects") if k != "SupportedObjects"]
     opt = comm + ["0x%04X" % (i + 0x800 * k) for k in range(6) for i in app + [0x67FF]]
     add("OptionalObjects", [["SupportedObjects", str(len(opt))]] + [[str(i + 1), v] for i, v in enumerate(opt)])
-    man = ["0x%04X" % (i + 0x800 * k) for k in range(6) for i in manu]
+    man = ["0x%04X" % (i + 0x800 * k) for k in range(6) for i in manu + [0x2004]] + ["0x2010", "0x2011"]
     add("ManufacturerObjects", [["SupportedObjects", str(len(man))]] + [[str(i + 1), v] for i, v in enumerate(man)])
 
     rmap, tmap = [], []
     for k in range(6):
         o = 0x800 * k
-        rmap += [(0x6040 + o) << 16 | 16, (0x60FF + o) << 16 | 32, (0x2000 + o) << 16 | 8, (0x2001 + o) << 16 | 8]
+        rmap += [(0x6040 + o) << 16 | 16, (0x2004 + o) << 16 | 24]
         tmap += [(0x6041 + o) << 16 | 16, (0x6064 + o) << 16 | 32, (0x2002 + o) << 16 | 16]
+    rmap += [0x2010 << 16 | 8, 0x2011 << 16 | 8]
     ncap = 24
     for name, kv in drive:
         if not name[:4].isalnum() or not all(c in "0123456789ABCDEF" for c in name[:4]):
@@ -146,9 +147,17 @@ def main():
             if name == "607F":
                 setv(kv, "DefaultValue", str(vmax))
             add("%04X%s" % (idx + o, name[4:]), kv)
+        add("%04X" % (0x2004 + o), [["ParameterName", "Axis %d (%s): target velocity 24 bit [urad/s] (INTEGER24 view of 0x%04X)" % (k + 1, JOINTS[k], 0x60FF + o)],
+                                    ["ObjectType", "0x7"], ["DataType", "0x0010"], ["AccessType", "rww"],
+                                    ["DefaultValue", "0"], ["PDOMapping", "1"]])
         add("%04X" % (0x67FF + o), [["ParameterName", "Axis %d (%s): device type (CiA 402 servo drive)" % (k + 1, JOINTS[k])],
                                     ["ObjectType", "0x7"], ["DataType", "0x0007"], ["AccessType", "ro"],
                                     ["DefaultValue", "0x00020192"], ["PDOMapping", "0"]])
+    add("2010", [["ParameterName", "Device command (bit 0 servo-ON, bit 1+k brake release of axis k)"],
+                 ["ObjectType", "0x7"], ["DataType", "0x0005"], ["AccessType", "rww"],
+                 ["DefaultValue", "0"], ["PDOMapping", "1"]])
+    add("2011", [["ParameterName", "Device set point counter"], ["ObjectType", "0x7"],
+                 ["DataType", "0x0005"], ["AccessType", "rww"], ["DefaultValue", "0"], ["PDOMapping", "1"]])
     with open(out, "w") as f:
         for i, (name, kv) in enumerate(res):
             if i:

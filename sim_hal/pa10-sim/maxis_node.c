@@ -18,13 +18,13 @@ static void pdo_defaults(node_pdo *r, node_pdo t[2])
     t[0].type = 1;
     for (int k = 0; k < MAXIS_AXES; k++) {
         r->map[r->n++] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_CONTROLWORD, k), 0, 16);
-        r->map[r->n++] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_TARGET_VELOCITY, k), 0, 32);
-        r->map[r->n++] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_PA10_COMMAND, k), 0, 8);
-        r->map[r->n++] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_PA10_COUNTER, k), 0, 8);
+        r->map[r->n++] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_TARGET_VELOCITY_24, k), 0, 24);
         t[0].map[t[0].n++] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_STATUSWORD, k), 0, 16);
         t[0].map[t[0].n++] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_POSITION_ACTUAL, k), 0, 32);
         t[0].map[t[0].n++] = CANP_MAP(CANP_AXIS_OBJ(CANP_OD_VELOCITY_SHORT, k), 0, 16);
     }
+    r->map[r->n++] = CANP_MAP(CANP_OD_MAXIS_COMMAND, 0, 8);
+    r->map[r->n++] = CANP_MAP(CANP_OD_MAXIS_COUNTER, 0, 8);
 }
 
 /* The axes follow the device's NMT state (their own bases never see the bus). */
@@ -54,7 +54,13 @@ void maxis_node_init(maxis_node *m, drive_node *axes[MAXIS_AXES])
         od_add(&m->base.od, CANP_AXIS_OBJ(CANP_OD_AXIS_DEVICE_TYPE, k), 0, OD_U32, OD_R,
                &m->axis_type[k], 1, 0, NULL, "device type of the axis");
         drive_node_add_objects(axes[k], &m->base.od, k);
+        od_add(&m->base.od, CANP_AXIS_OBJ(CANP_OD_TARGET_VELOCITY_24, k), 0, OD_I24,
+               OD_RW | OD_MAP, &axes[k]->target_vel, 1, 0, NULL, "target velocity (24 bit)");
     }
+    od_add(&m->base.od, CANP_OD_MAXIS_COMMAND, 0, OD_U8, OD_RW | OD_MAP, &m->command, 1, 0, NULL,
+           "device command");
+    od_add(&m->base.od, CANP_OD_MAXIS_COUNTER, 0, OD_U8, OD_RW | OD_MAP, &m->counter, 1, 0, NULL,
+           "device set point counter");
     mirror_nmt(m);
 }
 
@@ -119,6 +125,11 @@ int maxis_node_rpdo(maxis_node *m, const can_msg *f, unsigned drop)
     }
     int taken = 0;
     for (int k = 0; k < MAXIS_AXES; k++) {
+        /* the device's command byte and counter are every axis's */
+        drive_node *d = m->axis[k];
+        d->pa10 = (uint8_t)(((m->command & CANP_PA10_SERVO_ON) ? CANP_PA10_SERVO_ON : 0) |
+                            ((m->command & CANP_MAXIS_BRAKE(k)) ? CANP_PA10_BRAKE_RELEASE : 0));
+        d->counter = m->counter;
         if (drop & (1u << k)) {
             drive_node_restore(m->axis[k], &prev[k]);
             continue;

@@ -6,8 +6,10 @@
  * CANP_AXIS_OBJ). docs/can-profile.md, "The multi-axis profile".
  *
  * The device has one NMT state, one heartbeat, one SDO server, one RPDO
- * (default 0x201: the six axes' controlword, target velocity, PA10 command
- * and set point counter, 48 bytes) and one TPDO (default 0x181: the six
+ * (default 0x201, 32 bytes: the six axes' controlword and target velocity
+ * as INTEGER24 (0x2004 + k x 0x800, a view of 0x60FF), then the device's
+ * command byte 0x2010 (servo-ON, the six brake bits) and set point counter
+ * 0x2011, which it hands to every axis as its 0x2000 / 0x2001) and one TPDO (default 0x181: the six
  * axes' statusword, position and 16-bit velocity, 48 bytes). Each axis keeps
  * its own CiA 402 machine, watchdog, brake and SYNC echo; its EMCY comes
  * from node 1 with the axis (1..6) in byte 4.
@@ -37,6 +39,7 @@ typedef struct {
     drive_node *axis[MAXIS_AXES];
     uint32_t axis_type[MAXIS_AXES];   /* 0x67FF + k x 0x800 */
     uint8_t wrong_identity;
+    uint8_t command, counter;   /* 0x2010, 0x2011 of the last RPDO */
 } maxis_node;
 
 /* Sets the device up over six drive_nodes (already drive_node_init'ed):

@@ -52,6 +52,7 @@ unsigned od_type_size(od_type type)
     case OD_I8: return 1;
     case OD_U16:
     case OD_I16: return 2;
+    case OD_I24: return 3;
     default: return 4;
     }
 }
@@ -65,6 +66,7 @@ uint32_t od_get(const od_entry *e)
     case OD_I16: return (uint16_t)*(const int16_t *)e->ptr;
     case OD_U32: return *(const uint32_t *)e->ptr;
     case OD_I32: return (uint32_t)*(const int32_t *)e->ptr;
+    case OD_I24: return (uint32_t)*(const int32_t *)e->ptr & 0xFFFFFFu;
     case OD_R32: {
         uint32_t v;
         memcpy(&v, e->ptr, 4);
@@ -88,6 +90,10 @@ void od_set(const od_entry *e, uint32_t raw)
     case OD_I16: *(int16_t *)e->ptr = (int16_t)(uint16_t)raw; break;
     case OD_U32: *(uint32_t *)e->ptr = raw; break;
     case OD_I32: *(int32_t *)e->ptr = (int32_t)raw; break;
+    case OD_I24:
+        *(int32_t *)e->ptr = (raw & 0x800000u) ? (int32_t)(raw | 0xFF000000u)
+                                               : (int32_t)(raw & 0xFFFFFFu);
+        break;
     case OD_R32: memcpy(e->ptr, &raw, 4); break;
     case OD_STR4: {
         uint8_t b[4];
@@ -106,6 +112,7 @@ static int64_t as_number(od_type type, uint32_t raw)
     case OD_I8: return (int8_t)(uint8_t)raw;
     case OD_I16: return (int16_t)(uint16_t)raw;
     case OD_I32: return (int32_t)raw;
+    case OD_I24: return (raw & 0x800000u) ? (int64_t)(int32_t)(raw | 0xFF000000u) : (int64_t)raw;
     default: return (int64_t)raw;
     }
 }

@@ -14,7 +14,8 @@
 extern "C" {
 #endif
 
-typedef enum { OD_U8 = 1, OD_I8, OD_U16, OD_I16, OD_U32, OD_I32, OD_R32, OD_STR4 } od_type;
+typedef enum { OD_U8 = 1, OD_I8, OD_U16, OD_I16, OD_U32, OD_I32, OD_R32, OD_STR4, OD_I24 } od_type;
+/* OD_I24 (INTEGER24): stored in an int32_t, 3 bytes on the wire */
 
 enum od_access {
     OD_R = 1u << 0,

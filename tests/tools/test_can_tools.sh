@@ -58,26 +58,38 @@ says "15 frames per cycle" '"all": 15.0000'
 says "1955 bits per cycle at 1 Mbit/s (docs/can-profile.md)" '"bits_per_cycle_worst": 1955.0'
 says "48.9 % at 250 Hz" '"250": 48.88'
 says "no jitter in a perfect capture" '"p99": 0.000000000'
-# one cycle of the multi-axis profile (CAN FD): RPDO 0x201 (48 bytes), SYNC,
+# one cycle of the multi-axis profile (CAN FD): RPDO 0x201 (32 bytes), SYNC,
 # TPDO 0x181 (48 bytes), FT 0x190 (16 bytes); the figures by hand from
-# ISO 11898-1 (docs/can-profile.md, "Bus-load budget"): per frame 33 nominal
-# bits at 1 Mbit/s; data phase 44 (1 byte), 519 (48), 194 (16) bits:
-# 5 Mbit/s 41.8 + 2 x 136.8 + 71.8 = 387.2 us; 8 Mbit/s 291.5 us
+# ISO 11898-1 (docs/can-profile.md, "The multi-axis profile"): per frame 33
+# nominal bits at 1 Mbit/s; data phase 44 (1 byte), 359 (32), 519 (48),
+# 194 (16) bits: 5 Mbit/s 41.8 + 104.8 + 136.8 + 71.8 = 355.2 us
 python3 - > "$tmp/maxis.log" <<'PY'
 for k in range(100):
     t = 1000.0 + k * 0.001
-    print("(%.6f) vcan0 201##1%s" % (t, "00" * 48))
+    print("(%.6f) vcan0 201##1%s" % (t, "00" * 32))
     print("(%.6f) vcan0 080##1%02X" % (t + 1e-5, k % 240 + 1))
     print("(%.6f) vcan0 181##1%s" % (t + 2e-5, "55" * 48))
     print("(%.6f) vcan0 190##1%s" % (t + 3e-5, "00" * 16))
 PY
 check "can_load on a multi-axis capture" 0 "$bin/can_load" --period 0.001 "$tmp/maxis.log"
 says "4 frames per cycle" '"all": 4.0000'
-says "387.2 us per cycle at 5 Mbit/s" '"bus_time_per_cycle_us_worst": 387.20'
-says "38.7 % at 1 kHz, 5 Mbit/s" '"1000": 38.72'
-says "291.5 us per cycle at 8 Mbit/s" '"bus_time_per_cycle_us_worst": 291.50'
-says "58.3 % at 2 kHz, 8 Mbit/s" '"2000": 58.30'
-says "132 nominal + 1276 data-phase bits per cycle" '"nominal_bits_per_cycle_worst": 132.0, "data_bits_per_cycle_worst": 1276.0'
+says "355.2 us per cycle at 5 Mbit/s" '"bus_time_per_cycle_us_worst": 355.20'
+says "35.5 % at 1 kHz, 5 Mbit/s" '"1000": 35.52'
+says "132 nominal + 1116 data-phase bits per cycle" '"nominal_bits_per_cycle_worst": 132.0, "data_bits_per_cycle_worst": 1116.0'
+# at 2 kHz the FT sample comes with every second SYNC (odd counters):
+# 8 Mbit/s 38.5 + 77.875 + 97.875 + 57.25 / 2 = 242.875 us, 48.6 % of 500 us
+python3 - > "$tmp/maxis2k.log" <<'PY'
+for k in range(101):  # 100 cycles between the first and the last SYNC, 50 with the FT
+    t = 1000.0 + k * 0.0005
+    print("(%.6f) vcan0 201##1%s" % (t, "00" * 32))
+    print("(%.6f) vcan0 080##1%02X" % (t + 1e-5, k % 240 + 1))
+    print("(%.6f) vcan0 181##1%s" % (t + 2e-5, "55" * 48))
+    if k % 2 == 0: print("(%.6f) vcan0 190##1%s" % (t + 3e-5, "00" * 16))
+PY
+check "can_load on a multi-axis capture at 2 kHz" 0 "$bin/can_load" --period 0.0005 "$tmp/maxis2k.log"
+says "3.5 frames per cycle" '"all": 3.5000'
+says "242.9 us per cycle at 8 Mbit/s" '"bus_time_per_cycle_us_worst": 242.88'
+says "48.6 % at 2 kHz, 8 Mbit/s" '"2000": 48.5[0-9]'
 check "can_load needs SYNCs" 1 "$bin/can_load" /dev/null
 if [ "$fails" -ne 0 ]; then echo "test_can_tools.sh: $fails FAILED"; exit 1; fi
 echo "test_can_tools.sh: all passed"

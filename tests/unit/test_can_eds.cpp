@@ -51,6 +51,7 @@ int edsType(od_type t) {
     case OD_I32: return 0x4;
     case OD_R32: return 0x8;
     case OD_STR4: return 0x9;
+    case OD_I24: return 0x10;
   }
   return -1;
 }
@@ -164,10 +165,14 @@ TEST(CanEds, MultiAxisEdsDescribesTheVirtualDevice) {
   Eds eds = readEds(std::string(MODICAS_SOURCE_DIR) + "/proto/pa10_maxis.eds");
   EXPECT_EQ(std::strtoul(eds["DeviceInfo"]["ProductNumber"].c_str(), nullptr, 0), CANP_MAXIS_PRODUCT);
   // by hand: axis 3 (E1, k = 2) controlword at 0x6040 + 2 x 0x800 = 0x7040, 16 bits,
-  // the 9th entry of the RPDO; W3's position (k = 5) 0x8864, 32 bits, the 17th of the TPDO
-  EXPECT_EQ(eds["1600sub9"]["DefaultValue"], "0x70400010");
+  // the 5th entry of the RPDO, its 24-bit velocity 0x2004 + 0x1000 = 0x3004 the 6th;
+  // W3's position (k = 5) 0x8864, 32 bits, the 17th of the TPDO
+  EXPECT_EQ(eds["1600sub5"]["DefaultValue"], "0x70400010");
+  EXPECT_EQ(eds["1600sub6"]["DefaultValue"], "0x30040018");
+  EXPECT_EQ(eds["1600subD"]["DefaultValue"], "0x20100008");
+  EXPECT_EQ(eds["3004"]["DataType"], "0x0010");
   EXPECT_EQ(eds["1A00sub11"]["DefaultValue"], "0x88640020");  // sub 0x11 = 17
-  EXPECT_EQ(eds["1600sub0"]["DefaultValue"], "24");
+  EXPECT_EQ(eds["1600sub0"]["DefaultValue"], "14");
   EXPECT_EQ(eds["1A00sub0"]["DefaultValue"], "18");
   // E1's own limits (137 deg, 114 deg/s), not S1's
   EXPECT_EQ(eds["707Dsub2"]["DefaultValue"], "2391101");

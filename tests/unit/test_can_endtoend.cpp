@@ -699,7 +699,7 @@ TEST_F(CanMultiAxis, EveryCycleIsFourFramesAndTheMotionIsThatOfThePerJointProfil
       uint32_t fn = f.id & 0x780u;
       bool pdo = fn == CANP_COB_RPDO1 || fn == CANP_COB_TPDO1 || fn == CANP_COB_TPDO2;
       if (c.log[i].from_master && f.id == 0x201) {
-        EXPECT_EQ(f.len, 48);
+        EXPECT_EQ(f.len, 32);
         EXPECT_TRUE((f.flags & CAN_MSG_FD) && (f.flags & CAN_MSG_BRS));
         rpdo++;
       } else if (!c.log[i].from_master && f.id == 0x181) {
@@ -755,12 +755,12 @@ TEST_F(CanMultiAxis, EmcyOfAnAxisIsThatDrivesFaultAndResetsThroughItsControlword
     if (a.kind == ACK_CMD_FAIL && a.seq == 0 && std::string(a.reason).find("drive S2") == 0) told = true;
   EXPECT_TRUE(told);
   EXPECT_TRUE(ackAt(c.r, CMD_RESET, ACK_CMD_DONE, 1.6));
-  // the fault reset went out once, in axis 2's slot (bytes 8..9) only
+  // the fault reset went out once, in axis 2's controlword (bytes 5..6) only
   int resets = 0, elsewhere = 0;
   for (const auto &f : c.log) {
     if (!f.from_master || f.m.id != 0x201) continue;
     for (int k = 0; k < 6; k++)
-      if (can_get_u16(f.m.data + 8 * k) & CANP_CW_FAULT_RESET) (k == 1 ? resets : elsewhere)++;
+      if (can_get_u16(f.m.data + 5 * k) & CANP_CW_FAULT_RESET) (k == 1 ? resets : elsewhere)++;
   }
   EXPECT_EQ(resets, 1);
   EXPECT_EQ(elsewhere, 0);

@@ -190,3 +190,36 @@ TEST(CanSpec, InterfaceAndOptions) {
   EXPECT_EQ(pa10_can_parse_spec(",fd", &s, err, sizeof err), -1);
   EXPECT_EQ(pa10_can_parse_spec("averyveryverylongname0", &s, err, sizeof err), -1);
 }
+
+// The multi-axis device's 32-byte RPDO, bytes written out by hand.
+TEST(CanPdo, MultiAxisRpdoPacksControlwordsVelocities24CommandAndCounter) {
+  canp_drive_rx rx[6] = {};
+  for (int k = 0; k < 6; k++) {
+    rx[k].controlword = (uint16_t)(0x000F + k);
+    rx[k].pa10 = CANP_PA10_SERVO_ON;
+    rx[k].counter = 0x5A;
+  }
+  rx[0].target_velocity = -2;          // 0xFFFFFE
+  rx[2].target_velocity = 0x123456;
+  rx[3].target_velocity = 9000000;     // beyond INTEGER24: saturates at 0x7FFFFF
+  rx[4].target_velocity = -9000000;    // ... and at -0x7FFFFF = 0x800001
+  rx[1].pa10 |= CANP_PA10_BRAKE_RELEASE;
+  rx[5].pa10 |= CANP_PA10_BRAKE_RELEASE;
+  uint8_t out[32];
+  canp_pack_maxis_rx(rx, out);
+  const uint8_t want[32] = {0x0F, 0x00, 0xFE, 0xFF, 0xFF,  0x10, 0x00, 0x00, 0x00, 0x00,
+                            0x11, 0x00, 0x56, 0x34, 0x12,  0x12, 0x00, 0xFF, 0xFF, 0x7F,
+                            0x13, 0x00, 0x01, 0x00, 0x80,  0x14, 0x00, 0x00, 0x00, 0x00,
+                            0x01 | 0x04 | 0x40, 0x5A};
+  for (int i = 0; i < 32; i++) EXPECT_EQ(out[i], want[i]) << "byte " << i;
+  canp_drive_rx back[6];
+  ASSERT_EQ(canp_unpack_maxis_rx(out, 32, back), 0);
+  EXPECT_EQ(back[0].target_velocity, -2);
+  EXPECT_EQ(back[2].target_velocity, 0x123456);
+  EXPECT_EQ(back[3].target_velocity, 8388607);
+  EXPECT_EQ(back[4].target_velocity, -8388607);
+  EXPECT_EQ(back[1].pa10, CANP_PA10_SERVO_ON | CANP_PA10_BRAKE_RELEASE);
+  EXPECT_EQ(back[2].pa10, CANP_PA10_SERVO_ON);
+  EXPECT_EQ(back[5].counter, 0x5A);
+  EXPECT_EQ(canp_unpack_maxis_rx(out, 31, back), -1);
+}

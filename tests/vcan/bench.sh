@@ -54,6 +54,10 @@ bench_run classic 250 "--lockstep" "--can vcan0,lockstep --clock sim" bench_ls.s
 bench_run fd 250 "--lockstep --fd" "--can vcan0,fd,lockstep --clock sim" bench_ls.scn
 bench_run maxis 250 "--lockstep --fd --multi-axis" "--can vcan0,fd,lockstep,multi_axis --clock sim" \
   bench_ls.scn
+echo "== frames per cycle (lockstep, 2 kHz: the FT sample with every second SYNC)"
+bench_run fd_2k 2000 "--lockstep --fd" "--can vcan0,fd,lockstep --clock sim" bench_ls.scn
+bench_run maxis_2k 2000 "--lockstep --fd --multi-axis" \
+  "--can vcan0,fd,lockstep,multi_axis --clock sim" bench_ls.scn
 for rate in 250 500 1000 2000; do
   echo "== SYNC jitter at $rate Hz, multi-axis profile: modicasd --clock realtime"
   bench_run "rt_maxis_$rate" "$rate" "--priority 70 --fd --multi-axis" \
@@ -76,41 +80,57 @@ def stats(name):
     p = os.path.join(d, name, "stats.json")
     return json.load(open(p)) if os.path.exists(p) and os.path.getsize(p) else None
 classic, fd, maxis = load("classic"), load("fd"), load("maxis")
+fd_2k, maxis_2k = load("fd_2k"), load("maxis_2k")
 
 # The profiles' cycles, frame by frame: (bytes, fd) per cyclic frame.
 PROFILE_FRAMES = {
     "per_joint_classic": [(1, False)] + [(8, False)] * 6 + [(8, False)] * 6 + [(8, False)] * 2,
     "per_joint_fd": [(1, True), (48, True)] + [(8, True)] * 6 + [(16, True)],
-    "multi_axis_fd": [(1, True), (48, True), (48, True), (16, True)],
+    "multi_axis_fd": [(1, True), (32, True), (48, True), (16, True)],
 }
+FT_FRAME = {"per_joint_classic": None, "per_joint_fd": (16, True), "multi_axis_fd": (16, True)}
 def classic_bits(n):  # 11-bit id, IFS included, worst-case stuffing
     return 47 + 8 * n + (34 + 8 * n - 1) // 4
 def fd_bits(n):  # (nominal, data) bits with BRS, worst-case dynamic stuffing
     crc, fixed = (17, 6) if n <= 16 else (21, 7)
     stuff_all, stuff_arb = (17 + 5 + 8 * n - 1) // 4, (17 - 1) // 4
     return 29 + stuff_arb, 5 + 8 * n + 4 + crc + fixed + 1 + stuff_all - stuff_arb
-def computed(name, data_bps):
-    nom = dat = 0
-    for n, is_fd in PROFILE_FRAMES[name]:
+def cycle(name, data_bps, rate):
+    # above 1 kHz (CAN FD) the FT sample answers every n-th SYNC: n x period >= 1 ms
+    every = 1
+    if FT_FRAME[name] and rate > 1000:
+        every = -(-rate // 1000)
+    nom = dat = frames = 0.0
+    for f in PROFILE_FRAMES[name]:
+        w = 1.0 / every if f == FT_FRAME[name] else 1.0
+        n, is_fd = f
+        frames += w
         if is_fd:
-            a, b = fd_bits(n); nom += a; dat += b
+            a, b = fd_bits(n); nom += w * a; dat += w * b
         else:
-            nom += classic_bits(n)
-    t = nom / 1e6 + dat / data_bps
-    return {"frames_per_cycle": len(PROFILE_FRAMES[name]), "bits_per_cycle": nom + dat,
+            nom += w * classic_bits(n)
+    return frames, nom + dat, nom / 1e6 + dat / data_bps
+def computed(name, data_bps):
+    f, bits, t = cycle(name, data_bps, 1000)
+    f2, bits2, t2 = cycle(name, data_bps, 2000)
+    return {"frames_per_cycle": f, "bits_per_cycle": bits,
             "bus_time_per_cycle_us": round(t * 1e6, 2),
-            "load_pct": {str(r): round(100 * t * r, 2) for r in (250, 500, 1000, 2000)}}
+            "load_pct": {str(r): round(100 * cycle(name, data_bps, r)[2] * r, 2)
+                         for r in (250, 500, 1000, 2000)},
+            "at_2000hz": {"frames_per_cycle": f2, "bits_per_cycle": bits2,
+                          "bus_time_per_cycle_us": round(t2 * 1e6, 2)}}
 profiles, agree = {}, True
 def cyclic(cap):
     f = cap["frames_per_cycle"]
     return f["sync"] + f["rpdo"] + f["tpdo"]
-for base, cap, is_fd in (("per_joint_classic", classic, False), ("per_joint_fd", fd, True),
-                         ("multi_axis_fd", maxis, True)):
-    if not cap:
+for base, cap, cap2, is_fd in (("per_joint_classic", classic, classic, False),
+                               ("per_joint_fd", fd, fd_2k, True),
+                               ("multi_axis_fd", maxis, maxis_2k, True)):
+    if not cap or not cap2:
         agree = False
         continue
     rates = [x for x in cap["can_fd"]] if is_fd else [None]
-    for x in rates:
+    for i, x in enumerate(rates):
         if is_fd:
             name = "%s_%dmbit" % (base, x["data_bps"] / 1e6)
             bits = cap["as_sent"]["nominal_bits_per_cycle_worst"] + cap["as_sent"]["data_bits_per_cycle_worst"]
@@ -122,22 +142,37 @@ for base, cap, is_fd in (("per_joint_classic", classic, False), ("per_joint_fd",
             lp = cap["classic_1mbit"]["load_percent_worst"]
             data_bps = 1e6
         c = computed(base, data_bps)
+        lpct = {r: lp[r] for r in ("250", "500", "1000")}
+        at2 = None
+        if is_fd:
+            # 2 kHz from its own capture (the FT with every second SYNC)
+            x2 = cap2["can_fd"][i]
+            lpct["2000"] = x2["load_percent_worst"]["2000"]
+            at2 = {"frames_per_cycle": round(cyclic(cap2), 4),
+                   "bits_per_cycle": cap2["as_sent"]["nominal_bits_per_cycle_worst"] +
+                                     cap2["as_sent"]["data_bits_per_cycle_worst"],
+                   "bus_time_per_cycle_us": x2["bus_time_per_cycle_us_worst"]}
+        else:
+            lpct["2000"] = lp["2000"]
         e = {"fd": is_fd, "data_bps": int(data_bps), "nominal_bps": 1000000,
              "frames_per_cycle": round(cyclic(cap), 4), "bits_per_cycle": bits,
-             "load_pct": {r: lp[r] for r in ("250", "500", "1000", "2000")},
-             "computed": c}
+             "load_pct": lpct, "computed": c}
+        if at2:
+            e["at_2000hz"] = at2
         ok = (abs(e["frames_per_cycle"] - c["frames_per_cycle"]) < 1e-9 and
               abs(bits - c["bits_per_cycle"]) < 0.05 and
-              all(abs(e["load_pct"][r] - c["load_pct"][r]) <= 0.011 for r in e["load_pct"]))
+              all(abs(e["load_pct"][r] - c["load_pct"][r]) <= 0.011 for r in e["load_pct"]) and
+              (not at2 or abs(at2["frames_per_cycle"] - c["at_2000hz"]["frames_per_cycle"]) < 0.01))
         e["measured_equals_computed"] = ok
         agree = agree and ok
         profiles[name] = e
 res = {
     "profiles": profiles,
-    "profiles_note": "measured: the cyclic frames (SYNC, RPDO, TPDO) of a candump capture on vcan0 "
-                     "(250 Hz, lockstep), their worst-case bit lengths, arbitration 1 Mbit/s; "
-                     "computed: the same from the profile's frame list; load_pct = bus time per "
-                     "cycle x rate",
+    "profiles_note": "measured: the cyclic frames (SYNC, RPDO, TPDO) of candump captures on vcan0 "
+                     "(lockstep; 250 Hz, and 2000 Hz for load_pct['2000'] and at_2000hz of CAN FD, "
+                     "where the FT sample answers every second SYNC), their worst-case bit lengths, "
+                     "arbitration 1 Mbit/s; computed: the same from the profile's frame list; "
+                     "load_pct = bus time per cycle x rate",
     "what": "CAN profile of the PA10-6C (docs/can-profile.md): frames and bits per control "
             "cycle measured from candump captures on vcan0, the bus load they mean, and the "
             "SYNC period jitter of modicasd next to a bare periodic sender",

@@ -120,7 +120,7 @@ def main(argv=None):
     ap.add_argument("--missing-tpdo", action="append", default=[], help="NODE:N TPDOs of NODE missing")
     ap.add_argument("--fd", action="store_true", help="PDOs are CAN FD frames (group RPDO)")
     ap.add_argument("--multi-axis", action="store_true",
-                    help="the multi-axis profile: per cycle one 48-byte RPDO 0x201 and one 48-byte TPDO 0x181")
+                    help="the multi-axis profile: per cycle one 32-byte RPDO 0x201 and one 48-byte TPDO 0x181")
     ap.add_argument("--period", type=float, default=0.004)
     a = ap.parse_args(argv)
 
@@ -255,7 +255,7 @@ def check_bus(a, frames, tel):
             seg = data[syncs[k] + 1:syncs[k + 1]]
             if a.multi_axis:
                 # one device: its RPDO and TPDO, nothing to or from nodes 2..6
-                r = sum(1 for f in seg if f[1] == 0x201 and f[2] == 48 and f[3])
+                r = sum(1 for f in seg if f[1] == 0x201 and f[2] == 32 and f[3])
                 t = sum(1 for f in seg if f[1] == 0x181 and f[2] == 48 and f[3])
                 tpdo_count[1] += t
                 others = sum(1 for f in seg if f[1] in (0x200,) or 0x202 <= f[1] <= 0x206
