@@ -323,15 +323,17 @@ int check_rt_can(const check_rt_expect *e, check_rt_report *r, char *err, size_t
         snprintf(want, sizeof(want), "%u bit/s", e->can_bitrate);
     if (!li.has_timing)
         add(r, "can_bitrate", CHECK_FAIL, want, "no bit timing (%s)", li.kind[0] ? li.kind : "not CAN");
-    else
+    else {
+        char data[48] = "";
+        if (li.data_bitrate)
+            snprintf(data, sizeof(data), ", data phase %u bit/s", li.data_bitrate);
         add(r, "can_bitrate",
             (li.bitrate == e->can_bitrate &&
              (!e->can_data_bitrate || li.data_bitrate == e->can_data_bitrate))
                 ? CHECK_PASS
                 : CHECK_FAIL,
-            want, "%u bit/s, sample point %.1f %%%s%u%s", li.bitrate, li.sample_point / 10.0,
-            li.data_bitrate ? ", data phase " : "", li.data_bitrate,
-            li.data_bitrate ? " bit/s" : "");
+            want, "%u bit/s, sample point %.1f %%%s", li.bitrate, li.sample_point / 10.0, data);
+    }
 
     if (e->can_restart_ms)
         snprintf(want, sizeof(want), "%u ms (automatic restart after bus-off)", e->can_restart_ms);

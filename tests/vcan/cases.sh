@@ -118,3 +118,5 @@ KV_OFF_AFTER=26 kvcase kv_ctrl_off "--lockstep --priority 70" "--pace 1" ctrl_of
 kvcase kv_ptp "--lockstep --priority 70 --inject 'at 0.3 drop-tpdo W3 2'" "--pace 1" ptp.scn \
   "--exit 0 --no-fault --final-q $HOME_Q --tol 0.01 --cycles --missing-tpdo 6:2 --after-exit \
    --link-stats --lossless"
+# modicasd --check-rt's CAN checks against the real driver's link (and vcan0)
+kv_check_rt kv_check_rt

@@ -131,3 +131,48 @@ kvcase() {
   VCAN_IF=vcan0 VCAN_SIM_IF=vcan0 VCAN_HOOK=""
   taskset -pc "0-$(($(nproc) - 1))" $$ > /dev/null
 }
+
+# kv_check_rt NAME: modicasd --check-rt (docs/check-rt.md) on a real CAN
+# controller: can0 as kv_setup brought it up (bit rate, restart-ms,
+# txqueuelen) must pass every CAN check; vcan0 (no controller, no bit
+# timing) must fail can_link and can_bitrate. The rest of the report is
+# this VM's (no PREEMPT_RT: not ready, exit 1). A failed check makes the
+# case broken (VCAN_BROKEN), with the report in cases/NAME/.
+kv_check_rt() {
+  local name=$1
+  vcan_wanted "$name" || return 0
+  local dir="/tmp/vcan/$name" bad=""
+  rm -rf "$dir"; mkdir -p "$dir"
+  if ! kv_setup; then
+    VCAN_BROKEN="$VCAN_BROKEN $name"
+    return 0
+  fi
+  printf '[executive]\nrt_cpu = 1\n[hal]\ninstance = pa10_can\ncan = can0\ncan_bitrate = %s\ncan_restart_ms = %s\ncan_txqueuelen = %s\n' \
+    "$KV_BITRATE" "$KV_RESTART_MS" "$KV_TXQUEUELEN" > "$dir/can0.ini"
+  sed 's/^can = can0/can = vcan0/' "$dir/can0.ini" > "$dir/vcan0.ini"
+  "$build/bin/modicasd" --config "$dir/can0.ini" --check-rt --json --check-seconds 0 \
+    > "$dir/can0.json" 2> "$dir/can0.err"
+  local rc0=$?
+  "$build/bin/modicasd" --config "$dir/vcan0.ini" --check-rt --json --check-seconds 0 \
+    > "$dir/vcan0.json" 2> "$dir/vcan0.err"
+  local rc1=$?
+  local k
+  for k in can_link can_bitrate can_restart_ms can_txqueuelen can_errors; do
+    grep -q "\"$k\": {\"verdict\": \"pass\"" "$dir/can0.json" || bad="$bad can0:$k"
+  done
+  for k in can_link can_bitrate; do
+    grep -q "\"$k\": {\"verdict\": \"fail\"" "$dir/vcan0.json" || bad="$bad vcan0:$k"
+  done
+  grep -q '"can_link": {"verdict": "fail", "value": "vcan0: kind vcan' "$dir/vcan0.json" || bad="$bad vcan0:kind"
+  [ "$rc0" -le 1 ] && [ "$rc1" -eq 1 ] || bad="$bad exit:$rc0/$rc1"
+  mkdir -p "$out/cases/$name"
+  cp "$dir"/*.json "$dir"/*.err "$out/cases/$name/" 2>/dev/null
+  if [ -n "$bad" ]; then
+    echo "== check-rt case $name: FAILED:$bad"
+    sed 's/^/    /' "$dir/can0.json"
+    VCAN_BROKEN="$VCAN_BROKEN $name($bad)"
+  else
+    echo "== check-rt case $name: can0 passes every CAN check, vcan0 is no controller"
+    grep -o '"can_bitrate": {[^}]*}' "$dir/can0.json" | sed 's/^/    /'
+  fi
+}
