@@ -10,6 +10,11 @@
  *   2  usage or configuration error (message names the file, line and key)
  *   3  the HAL instance could not be opened
  *   4  the DDS transport could not be opened (--dds)
+ *
+ * Under systemd (Type=notify, docs/deployment.md "The service"): READY=1
+ * once the HAL and the comm process are open, WATCHDOG=1 from the
+ * supervisor loop while the cycle and the comm side make progress
+ * (comm/svc_notify.h), STOPPING=1 at the end. Without NOTIFY_SOCKET: nothing.
  */
 #include <getopt.h>
 #include <inttypes.h>
@@ -18,10 +23,13 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
+#include <unistd.h>
 
 #include "comm/comm_dds.h"
 #include "comm/comm_proc.h"
 #include "comm/cpm.h"
+#include "comm/svc_notify.h"
 #include "core/config.h"
 #include "core/executive.h"
 #include "core/runtime.h"
@@ -111,6 +119,45 @@ static void on_stop_signal(int sig)
 
 static modicas_runtime runtime;
 static scenario scen;
+
+/* The supervisor's turn between cycles (exec_options.poll): the comm
+ * process's supervision and relay, then the systemd watchdog, which sees
+ * both the cycle's published tick and the comm child's beat. */
+typedef struct {
+    modicas_runtime *rt;
+    comm_proc *comm;                /* NULL: no DDS, no comm process */
+    svc_notify *sn;
+} supervisor;
+
+static double mono_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+static void supervisor_poll(void *user, cpm *parser, double timeout)
+{
+    supervisor *s = user;
+    if (s->comm) {
+        comm_proc_poll(s->comm, parser, timeout);
+    } else if (timeout > 0) {
+        struct timespec ts = { (time_t)timeout, (long)((timeout - (double)(time_t)timeout) * 1e9) };
+        nanosleep(&ts, NULL);
+    }
+    if (!svc_watchdog_enabled(s->sn))
+        return;
+    runtime_snapshot snap;
+    runtime_snapshot_read(s->rt, &snap);
+    int alive = 0;
+    uint64_t beat = 0;
+    if (s->comm && s->comm->link) {
+        alive = comm_proc_child(s->comm) > 0 &&
+                atomic_load(&s->comm->link->child_state) == COMM_CHILD_READY;
+        beat = atomic_load(&s->comm->link->beat);
+    }
+    svc_watchdog_poll(s->sn, mono_s(), snap.tick, s->comm != NULL, alive, beat);
+}
 
 int main(int argc, char **argv)
 {
@@ -308,16 +355,31 @@ int main(int argc, char **argv)
         eo.on_ack = comm_proc_on_ack;
         eo.on_sample = comm_proc_on_sample;
         eo.user = &comm;
-        eo.poll = comm_proc_poll;
-        eo.poll_user = &comm;
         if (cfg.max_time <= 0)
             eo.max_time = 1e9; /* a host drives the run: until EXIT or a signal */
         if (cfg.clock == CLOCK_MODE_SIM && cfg.pace <= 0)
             fprintf(stderr, "modicasd: note: --clock sim without --pace: simulated time runs as "
                             "fast as the CPU, whatever a DDS host does\n");
     }
+    /* systemd: the service is ready now (no-op without NOTIFY_SOCKET). */
+    static svc_notify sn;
+    if (svc_notify_open(&sn, getenv("NOTIFY_SOCKET"), getenv("WATCHDOG_USEC"),
+                        getenv("WATCHDOG_PID"), getpid(), err, sizeof(err)) != 0)
+        fprintf(stderr, "modicasd: systemd notification off: %s\n", err);
+    static supervisor sup;
+    sup.rt = &runtime;
+    sup.comm = dds ? &comm : NULL;
+    sup.sn = &sn;
+    if (dds || svc_watchdog_enabled(&sn)) {
+        eo.poll = supervisor_poll;
+        eo.poll_user = &sup;
+    }
+    if (svc_notify_send(&sn, "READY=1\nSTATUS=cycle running; INITIALIZATION, brakes on") != 0)
+        fprintf(stderr, "modicasd: could not send READY=1 to NOTIFY_SOCKET\n");
     static exec_stats st;
     int rc = executive_run(&runtime, &parser, &scen, &eo, &st);
+    svc_notify_send(&sn, "STOPPING=1");
+    svc_notify_close(&sn);
     comm_proc_stop(&comm);
     if (verbose && dds)
         fprintf(stderr,
