@@ -35,6 +35,10 @@ void config_defaults(modicas_config *c)
     strcpy(c->hal, "mujoco");
     c->model[0] = '\0';
     strcpy(c->can_iface, "can0");
+    c->can_bitrate = 1000000;
+    c->can_data_bitrate = 0;
+    c->can_restart_ms = 100;
+    c->can_txqueuelen = 1000;
     /* A safe start pose for the plant: elbow bent, wrist away from s5 = 0. */
     const double q0_deg[6] = { 0, 30, 90, 0, 60, 0 };
     for (int i = 0; i < 6; i++)
@@ -118,6 +122,7 @@ static const key_desc keys[] = {
     D("executive", "pace", pace, 1, 1.0, 0.0, 100.0),
     { "executive", "rt_priority", K_INT, OFF(rt_priority), 1, 1, 1, 99, 0 },
     { "executive", "rt_cpu", K_INT, OFF(rt_cpu), 1, 1, -1, 1023, 0 },
+    { "executive", "service_cpus", K_STRING, OFF(service_cpus), 1, 1, 0, 0, CFG_HAL_NAME_LEN },
     D("executive", "max_time_s", max_time, 1, 1.0, 0.0, 1e7),
     { "loops", "hpl_fts", K_BOOL, OFF(loop_fts), 1, 1, 0, 1, 0 },
     { "loops", "hpl_nav", K_BOOL, OFF(loop_nav), 1, 1, 0, 1, 0 },
@@ -128,6 +133,10 @@ static const key_desc keys[] = {
     { "hal", "can", K_STRING, OFF(can_iface), 1, 1, 0, 0, CFG_HAL_NAME_LEN },
     D("hal", "q0_deg", q0, 6, DEG, -360.0, 360.0),
     { "hal", "seed", K_U64, OFF(seed), 1, 1, 0, 0, 0 },
+    { "can", "bitrate", K_INT, OFF(can_bitrate), 1, 1, 10000, 1000000, 0 },
+    { "can", "data_bitrate", K_INT, OFF(can_data_bitrate), 1, 1, 0, 8000000, 0 },
+    { "can", "restart_ms", K_INT, OFF(can_restart_ms), 1, 1, 0, 60000, 0 },
+    { "can", "txqueuelen", K_INT, OFF(can_txqueuelen), 1, 1, 1, 100000, 0 },
     D("sim", "fts_noise_n", fts_noise_sigma, 1, 1.0, 0.0, 100.0),
     D("sim", "fts_bias_drift_n_sqrt_s", fts_bias_drift, 1, 1.0, 0.0, 100.0),
     D("sim", "nav_rate_hz", nav_rate_hz, 1, 1.0, 1.0, 1000.0),
@@ -325,6 +334,17 @@ int config_validate(const modicas_config *c, char *err, size_t errlen)
         }
         if (c->q0[i] < c->q_min[i] + c->joint_margin || c->q0[i] > c->q_max[i] - c->joint_margin) {
             snprintf(err, errlen, "[hal] q0_deg: joint %d outside its limits (minus the margin)", i + 1);
+            return -1;
+        }
+    }
+    if (c->can_data_bitrate != 0 && c->can_data_bitrate < c->can_bitrate) {
+        snprintf(err, errlen, "[can] data_bitrate must be 0 (classic CAN) or at least bitrate");
+        return -1;
+    }
+    for (const char *p = c->service_cpus; *p; p++) {
+        if (!((*p >= '0' && *p <= '9') || *p == ' ' || *p == ',' || *p == '-')) {
+            snprintf(err, errlen, "[executive] service_cpus: '%s' is not a CPU list "
+                                  "(numbers and ranges, e.g. \"0 2-3\")", c->service_cpus);
             return -1;
         }
     }

@@ -35,6 +35,9 @@ typedef struct {
     double pace;                 /* sim clock: 0 = as fast as possible, 1 = real time */
     int rt_priority;             /* SCHED_FIFO priority in realtime mode */
     int rt_cpu;                  /* CPU to pin the cycle to (-1: none) */
+    char service_cpus[CFG_HAL_NAME_LEN]; /* CPUs of the non-real-time side, a systemd
+                                  * CPUAffinity= list ("" = all; read by the unit
+                                  * generator, docs/deployment.md) */
     double max_time;             /* stop after this much (sim) time [s] (0: no limit) */
 
     /* [loops] which task loops run and their rates */
@@ -48,6 +51,13 @@ typedef struct {
     char can_iface[CFG_HAL_NAME_LEN];
     double q0[6];                /* initial joints of a simulated arm [rad] */
     uint64_t seed;
+
+    /* [can] the CAN link as the service brings it up (can-setup; modicasd
+     * only checks the values: the kernel owns the link) */
+    int can_bitrate;             /* nominal bit rate [bit/s] */
+    int can_data_bitrate;        /* CAN FD data phase [bit/s] (0: classic CAN) */
+    int can_restart_ms;          /* automatic restart after bus-off [ms] (0: off) */
+    int can_txqueuelen;          /* the interface's transmit queue [frames] */
 
     /* [sim] sensor imperfections of simulated instances */
     double fts_noise_sigma;      /* [N] */
