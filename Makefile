@@ -225,4 +225,4 @@ $(ASANOBJ)/%.o: %.cpp
 # and test steps; see mk/README.
 -include $(sort $(wildcard mk/*.mk))
 
--include $(shell find $(BUILD) -name '*.d' 2>/dev/null)
+-include $(shell find $(BUILD) -name '*.d' -type f 2>/dev/null)

@@ -46,6 +46,10 @@ DEB_PACKAGES=(
   python3             # report and plot scripts
   python3-matplotlib
   python3-pip
+  dpkg-dev            # make deb: dpkg-shlibdeps, dpkg-gencontrol (scripts/mkdeb.sh)
+  lintian             # make deb-test: the packages checked
+  file                # scripts/mkdeb.sh: which staged files are ELF
+  systemd             # make deb-test: systemd-analyze verify of modicasd.service
 )
 
 # PyPI: NAME or NAME==VERSION (a pinned one is reinstalled if another version
