@@ -63,3 +63,15 @@ vcase fault_fts_silent "--lockstep --inject 'at 0.3 silent fts 0.2'" "--pace 1" 
    --final-q $HOME_Q --tol 0.01"
 vcase fault_identity "--lockstep --inject 'identity W3'" "" ptp.scn \
   "--exit 3 --log 'drive W3 \\(node 6\\): wrong identity: product code: 0x1018:02 is 0x000a1007, expected 0x000a1006'"
+
+# ---- the packaged modicasd (make deb; tests/deb/pkg_modicasd.sh) -----------------------
+# The modicas package alone, installed into build/deb/root (make deb-root), runs
+# --hal pa10_can; once modicasd is built without MuJoCo (the module
+# build/lib/modicas/hal_mujoco.so exists) every libmujoco is an empty file for the
+# run (a mount namespace of its own) and its /proc/PID/maps is checked.
+PKG_HIDE=0
+[ -f "$build/lib/modicas/hal_mujoco.so" ] && PKG_HIDE=1
+VCAN_MODICASD="bash tests/deb/pkg_modicasd.sh $build/deb/root $PKG_HIDE /tmp/vcan/pkg_ptp" \
+vcase pkg_ptp "--lockstep" "" ptp.scn \
+  "--exit 0 --no-fault --final-q $HOME_Q --tol 0.01 --cycles --after-exit \
+   --log 'pkg_modicasd: (modicasd.s maps: no MuJoCo|pre-module build)'"

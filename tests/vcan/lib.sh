@@ -61,7 +61,8 @@ vcase() {
     return 0
   fi
   local t_sim; t_sim=$(date +%s.%N)
-  eval "timeout 120 $build/bin/modicasd --hal pa10_can --can vcan0,lockstep --clock sim \
+  # VCAN_MODICASD: another modicasd command (the packaged one: case pkg_ptp)
+  eval "timeout 120 ${VCAN_MODICASD:-$build/bin/modicasd} --hal pa10_can --can vcan0,lockstep --clock sim \
         --rate $VCAN_RATE --scenario tests/vcan/scn/$scn --telemetry-out $dir/tel.csv \
         --ack-log $dir/acks.log $mdargs" 2> "$dir/modicasd.err"
   echo $? > "$dir/rc"
