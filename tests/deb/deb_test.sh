@@ -162,7 +162,7 @@ rm -rf "$B"
 
 # ---- sd_notify and the watchdog of the packaged modicasd -------------------------------------
 check "sd_notify: READY=1, WATCHDOG=1 while all is well, none while the comm child is stopped" \
-  bash -c "python3 '$SRC/tests/deb/notify_test.py' '$R/usr/bin' > '$T/notify.txt' 2>&1"
+  bash -c "python3 '$SRC/tests/deb/notify_test.py' '$R/usr/bin' '$T/notify' > '$T/notify.txt' 2>&1"
 sed 's/^/     notify: /' "$T/notify.txt"
 
 # ---- remove and purge ---------------------------------------------------------------------------

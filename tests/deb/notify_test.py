@@ -11,9 +11,11 @@ own, domain 171) and WATCHDOG_USEC=200000 (pings due every 0.1 s). Checks:
      counts a stall after the host lease, 0.5 s), then they come again;
   4. WATCHDOG_PID naming another process: READY=1 but no pings;
   5. SIGTERM: STOPPING=1 and exit.
-Usage: notify_test.py BUILD_BIN_DIR   (exit 0 pass, 1 fail)
+Usage: notify_test.py BIN_DIR [WORK_DIR]   (exit 0 pass, 1 fail; WORK_DIR
+gets the socket and modicasd's stderr, default a temporary directory,
+removed after a pass)
 """
-import os, signal, socket, subprocess, sys, tempfile, time
+import os, shutil, signal, socket, subprocess, sys, tempfile, time
 
 BIN = sys.argv[1] if len(sys.argv) > 1 else "build/bin"
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -101,7 +103,9 @@ def stop(p, s, log):
 
 
 def main():
-    tmp = tempfile.mkdtemp(prefix="modicas-notify-")
+    own = len(sys.argv) <= 2
+    tmp = tempfile.mkdtemp(prefix="modicas-notify-") if own else os.path.abspath(sys.argv[2])
+    os.makedirs(tmp, exist_ok=True)
     # --- 1-3, 5: the watchdog on -----------------------------------------
     s, p = start(tmp, {"WATCHDOG_USEC": "200000"})
     log = []
@@ -159,6 +163,8 @@ def main():
         print(f"notify_test: {len(fails)} check(s) failed")
         return 1
     print("notify_test: all checks passed")
+    if own:
+        shutil.rmtree(tmp, ignore_errors=True)
     return 0
 
 
