@@ -122,6 +122,12 @@ C
     "cc -o '$T/client' '$T/client.c' \$(env $pc pkg-config --cflags --libs modicas) 2> '$T/client.err' || { cat '$T/client.err'; false; }"
 fi
 
+# ---- the plant from the installed layout (modicas + modicas-sim) ---------------------------
+"$R/usr/bin/modicasd" --hal mujoco --clock sim --no-dds --max-time 0.05 > "$T/mujoco_run.out" 2> "$T/mujoco_run.err"
+rc=$?
+check "the packaged modicasd runs --hal mujoco with modicas-sim installed (exit $rc)" test "$rc" -le 1
+[ "$rc" -le 1 ] || sed 's/^/     /' "$T/mujoco_run.err"
+
 # ---- the generator and can-setup ------------------------------------------------------------
 G=$T/gen
 MODICAS_INI=$ini "$R/lib/systemd/system-generators/modicasd-generator" "$G" "$G.early" "$G.late"
@@ -170,6 +176,15 @@ check "dpkg -r modicas" bash -c "dpkg --root='$R' --force-script-chrootless --fo
 check "removed: /usr/bin/modicasd gone, the conffile kept" bash -c "[ ! -e '$R/usr/bin/modicasd' ] && [ -f '$ini' ]"
 check "dpkg -P modicas" bash -c "dpkg --root='$R' --force-script-chrootless --force-depends -P modicas > '$T/purge.log' 2>&1"
 check "purged: the conffile and the enablement gone" bash -c "[ ! -e '$ini' ] && [ ! -e '$R/etc/systemd/system/multi-user.target.wants/modicasd.service' ]"
+if [ "$MODULE" = 1 ]; then
+  # modicas again, without modicas-sim: --hal mujoco names the package to install
+  dpkg --root="$R" --force-script-chrootless --force-depends -r modicas-sim > "$T/remove_sim.log" 2>&1
+  dpkg --root="$R" --force-script-chrootless --force-depends -i "$MOD" >> "$T/remove_sim.log" 2>&1
+  "$R/usr/bin/modicasd" --hal mujoco --clock sim --no-dds --max-time 0.05 > /dev/null 2> "$T/nomodule.err"
+  rc=$?
+  check "without modicas-sim, --hal mujoco fails (exit $rc) naming modicas-sim" \
+    bash -c "[ $rc -ge 2 ] && grep -q modicas-sim '$T/nomodule.err'"
+fi
 
 echo "deb_test: package sizes: $(for f in "$MOD" "$HOST" "$SIM"; do printf '%s %s B (installed %s KiB); ' "$(dpkg-deb -f "$f" Package)" "$(stat -c %s "$f")" "$(dpkg-deb -f "$f" Installed-Size)"; done)"
 if [ $fails -gt 0 ]; then echo "deb_test: $fails check(s) failed (logs and the root in $T)"; exit 1; fi
