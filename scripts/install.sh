@@ -72,17 +72,29 @@ part_host() {
     inst 644 "$so" "$PREFIX/lib/$(basename "$so")"
     ln -sf "$(basename "$so")" "$D$PREFIX/lib/libmodicas.so.0"
     ln -sf libmodicas.so.0 "$D$PREFIX/lib/libmodicas.so"
-    # the public headers: libmodicas.h and the proto/ headers it includes
-    inst 644 "$SRC/host_tools/lib/libmodicas.h" "$PREFIX/include/modicas/libmodicas.h"
-    local h
-    for h in $(sed -n 's/^#include "\([^"]*\)".*/\1/p' "$SRC/host_tools/lib/libmodicas.h"); do
-      if [ -f "$SRC/proto/$h" ]; then inst 644 "$SRC/proto/$h" "$PREFIX/include/modicas/$h"
-      elif [ -f "$SRC/proto/${h#proto/}" ]; then inst 644 "$SRC/proto/${h#proto/}" "$PREFIX/include/modicas/$h"; fi
-    done
-    local ver
-    ver=$(basename "$so"); ver=${ver#libmodicas.so.}
+    # the public headers: as the build stages them (build/include/modicas/:
+    # libmodicas.h and the proto/ headers and tables it includes), else
+    # libmodicas.h and the proto/ headers it names
+    if [ -d "$BUILD/include/modicas" ]; then
+      local h
+      for h in "$BUILD"/include/modicas/*; do
+        [ -f "$h" ] && inst 644 "$h" "$PREFIX/include/modicas/$(basename "$h")"
+      done
+    else
+      inst 644 "$SRC/host_tools/lib/libmodicas.h" "$PREFIX/include/modicas/libmodicas.h"
+      local h
+      for h in $(sed -n 's/^#include "\([^"]*\)".*/\1/p' "$SRC/host_tools/lib/libmodicas.h"); do
+        [ -f "$SRC/proto/$h" ] && inst 644 "$SRC/proto/$h" "$PREFIX/include/modicas/$h"
+      done
+    fi
     mkdir -p "$D$PREFIX/lib/pkgconfig"
-    cat > "$D$PREFIX/lib/pkgconfig/modicas.pc" <<PC
+    if [ -f "$LIB/pkgconfig/install/modicas.pc" ]; then
+      # the build's pkg-config file of an installation, for this prefix
+      sed "s|^prefix=.*|prefix=$PREFIX|" "$LIB/pkgconfig/install/modicas.pc" > "$D$PREFIX/lib/pkgconfig/modicas.pc"
+    else
+      local ver
+      ver=$(basename "$so"); ver=${ver#libmodicas.so.}
+      cat > "$D$PREFIX/lib/pkgconfig/modicas.pc" <<PC
 prefix=$PREFIX
 libdir=\${prefix}/lib
 includedir=\${prefix}/include
@@ -93,6 +105,8 @@ Version: $ver
 Libs: -L\${libdir} -lmodicas
 Cflags: -I\${includedir}/modicas
 PC
+    fi
+    chmod 644 "$D$PREFIX/lib/pkgconfig/modicas.pc"
   fi
   return 0
 }
