@@ -67,7 +67,7 @@ stage() { # PACKAGE PART
   done < <(find "$root" -type f \( -path '*/bin/*' -o -name '*.so*' \))
   # a shared libmodicas: its shlibs and the ldconfig trigger
   if ls "$root"/usr/lib/libmodicas.so.0.* >/dev/null 2>&1; then
-    echo "libmodicas 0 $pkg (>= ${VERSION%%[~+]*})" > "$root/DEBIAN/shlibs"
+    echo "libmodicas 0 $pkg (>= $VERSION)" > "$root/DEBIAN/shlibs"
     echo "activate-noawait ldconfig" > "$root/DEBIAN/triggers"
   fi
 }
@@ -81,7 +81,8 @@ shlibdeps() { # PACKAGE
   [ ${#elves[@]} -gt 0 ] || return 0
   local libdirs=()
   [ -d "$WORK/modicas-host/usr/lib" ] && libdirs=(-l"$WORK/modicas-host/usr/lib")
-  (cd "$WORK/src" && dpkg-shlibdeps -T"debian/$pkg.substvars" -S"$WORK/modicas-host" "${libdirs[@]}" "${elves[@]}")
+  # -x: the package itself (libmodicas in modicas-host) is no dependency of its own
+  (cd "$WORK/src" && dpkg-shlibdeps -T"debian/$pkg.substvars" -x"$pkg" -S"$WORK/modicas-host" "${libdirs[@]}" "${elves[@]}")
 }
 
 build_pkg() { # PACKAGE
