@@ -52,9 +52,18 @@ part_target() {
   mkdir -p "$D$ETC/modicas"
   target_ini > "$D$ETC/modicas/modicasd.ini"
   chmod 644 "$D$ETC/modicas/modicasd.ini"
-  inst 644 "$SRC/deploy/modicasd.service" "$UNITDIR/modicasd.service"
-  inst 755 "$SRC/deploy/modicasd-generator" "$GENDIR/modicasd-generator"
-  inst 755 "$SRC/deploy/can-setup" "$PREFIX/lib/modicas/can-setup"
+  # the unit, its generator and can-setup name /usr/bin, /usr/lib/modicas and
+  # /etc/modicas: another prefix gets its own paths
+  local f
+  for f in "modicasd.service:644:$UNITDIR" "modicasd-generator:755:$GENDIR" "can-setup:755:$PREFIX/lib/modicas"; do
+    local name=${f%%:*} rest=${f#*:}
+    local mode=${rest%%:*} dir=${rest#*:}
+    mkdir -p "$D$dir"
+    sed -e "s|/usr/bin/modicasd|$PREFIX/bin/modicasd|g" -e "s|/usr/lib/modicas/|$PREFIX/lib/modicas/|g" \
+        -e "s|/etc/modicas/|$ETC/modicas/|g" -e "s|/usr/share/doc/modicas/|$PREFIX/share/doc/modicas/|g" \
+        "$SRC/deploy/$name" > "$D$dir/$name"
+    chmod "$mode" "$D$dir/$name"
+  done
   for f in README.md docs/deployment.md docs/safety.md docs/can-profile.md docs/protocol.md \
            docs/architecture.md proto/pa10_drive.eds proto/pa10_fts.eds; do
     [ -f "$SRC/$f" ] && inst 644 "$SRC/$f" "$PREFIX/share/doc/modicas/$(basename "$f")"
