@@ -9,7 +9,8 @@
 #
 # Version: `git describe --tags` made a Debian version: a tag vX.Y.Z gives
 # X.Y.Z, N commits after it X.Y.Z+gitN.HASH; with no tag (today)
-# 0.9.0~gitN.HASH (N = commits on HEAD), so a first tag v0.9.0 sorts above.
+# 0.9.0~gitN.HASH (N = commits on HEAD), so a first tag v0.9.0 sorts above;
+# outside a git checkout 0.9.0~nogit.
 # Prints each package with its size. Exit: 0 built, 1 a tool failed, 2 usage.
 set -euo pipefail
 BUILD=build VERSION=
@@ -31,8 +32,10 @@ deb_version() {
     local n=${rest%%-*} h=${rest#*-g}
     tag=${tag#v}
     if [ "$n" = 0 ]; then echo "$tag"; else echo "$tag+git$n.$h"; fi
-  else
+  elif git -C "$SRC" rev-parse --short=7 HEAD >/dev/null 2>&1; then
     echo "0.9.0~git$(git -C "$SRC" rev-list --count HEAD).$(git -C "$SRC" rev-parse --short=7 HEAD)"
+  else
+    echo "0.9.0~nogit"   # not a git checkout (a tarball): say so in the version
   fi
 }
 [ -n "$VERSION" ] || VERSION=$(deb_version)
@@ -45,9 +48,9 @@ cp "$SRC/deploy/debian/control" "$WORK/src/debian/control"
 cat > "$WORK/src/debian/changelog" <<CL
 modicas ($VERSION) unstable; urgency=medium
 
-  * Built from git $(git -C "$SRC" rev-parse --short=12 HEAD) by scripts/mkdeb.sh.
+  * Built from git $(git -C "$SRC" rev-parse --short=12 HEAD 2>/dev/null || echo '(none)') by scripts/mkdeb.sh.
 
- -- modicas developers <modicas@example.org>  $(date -R -d "@$(git -C "$SRC" log -1 --format=%ct)")
+ -- modicas developers <modicas@example.org>  $(date -R -d "@$(git -C "$SRC" log -1 --format=%ct 2>/dev/null || date +%s)")
 CL
 
 stage() { # PACKAGE PART
