@@ -27,6 +27,10 @@ void config_defaults(modicas_config *c)
     c->pace = 0.0;
     c->rt_priority = 80;
     c->rt_cpu = -1;
+    c->can_bitrate = 1000000;
+    c->can_data_bitrate = 0;
+    c->can_restart_ms = 100;
+    c->can_txqueuelen = 1000;
     c->max_time = 0.0;
     c->loop_fts = 1;
     c->loop_nav = 1;
@@ -35,10 +39,6 @@ void config_defaults(modicas_config *c)
     strcpy(c->hal, "mujoco");
     c->model[0] = '\0';
     strcpy(c->can_iface, "can0");
-    c->can_bitrate = 1000000;
-    c->can_data_bitrate = 0;
-    c->can_restart_ms = 100;
-    c->can_txqueuelen = 1000;
     /* A safe start pose for the plant: elbow bent, wrist away from s5 = 0. */
     const double q0_deg[6] = { 0, 30, 90, 0, 60, 0 };
     for (int i = 0; i < 6; i++)
@@ -131,12 +131,12 @@ static const key_desc keys[] = {
     { "hal", "instance", K_STRING, OFF(hal), 1, 1, 0, 0, CFG_HAL_NAME_LEN },
     { "hal", "model", K_STRING, OFF(model), 1, 1, 0, 0, CFG_PATH_LEN },
     { "hal", "can", K_STRING, OFF(can_iface), 1, 1, 0, 0, CFG_HAL_NAME_LEN },
+    { "hal", "can_bitrate", K_INT, OFF(can_bitrate), 1, 1, 10000, 1000000, 0 },
+    { "hal", "can_data_bitrate", K_INT, OFF(can_data_bitrate), 1, 1, 0, 12000000, 0 },
+    { "hal", "can_restart_ms", K_INT, OFF(can_restart_ms), 1, 1, 0, 60000, 0 },
+    { "hal", "can_txqueuelen", K_INT, OFF(can_txqueuelen), 1, 1, 10, 100000, 0 },
     D("hal", "q0_deg", q0, 6, DEG, -360.0, 360.0),
     { "hal", "seed", K_U64, OFF(seed), 1, 1, 0, 0, 0 },
-    { "can", "bitrate", K_INT, OFF(can_bitrate), 1, 1, 10000, 1000000, 0 },
-    { "can", "data_bitrate", K_INT, OFF(can_data_bitrate), 1, 1, 0, 8000000, 0 },
-    { "can", "restart_ms", K_INT, OFF(can_restart_ms), 1, 1, 0, 60000, 0 },
-    { "can", "txqueuelen", K_INT, OFF(can_txqueuelen), 1, 1, 1, 100000, 0 },
     D("sim", "fts_noise_n", fts_noise_sigma, 1, 1.0, 0.0, 100.0),
     D("sim", "fts_bias_drift_n_sqrt_s", fts_bias_drift, 1, 1.0, 0.0, 100.0),
     D("sim", "nav_rate_hz", nav_rate_hz, 1, 1.0, 1.0, 1000.0),
@@ -338,7 +338,7 @@ int config_validate(const modicas_config *c, char *err, size_t errlen)
         }
     }
     if (c->can_data_bitrate != 0 && c->can_data_bitrate < c->can_bitrate) {
-        snprintf(err, errlen, "[can] data_bitrate must be 0 (classic CAN) or at least bitrate");
+        snprintf(err, errlen, "[hal] can_data_bitrate must be 0 (classic CAN) or at least can_bitrate");
         return -1;
     }
     for (const char *p = c->service_cpus; *p; p++) {

@@ -49,15 +49,14 @@ typedef struct {
     char hal[CFG_HAL_NAME_LEN];
     char model[CFG_PATH_LEN];    /* MJCF for the mujoco plant ("" = built-in path) */
     char can_iface[CFG_HAL_NAME_LEN];
+    /* the CAN link as the PC must have it (the service's can-setup brings
+     * it up so, modicasd --check-rt checks it) */
+    int can_bitrate;             /* [bit/s] */
+    int can_data_bitrate;        /* CAN FD data phase [bit/s], 0: classic CAN */
+    int can_restart_ms;          /* automatic restart after bus-off [ms] */
+    int can_txqueuelen;          /* transmit queue [frames] */
     double q0[6];                /* initial joints of a simulated arm [rad] */
     uint64_t seed;
-
-    /* [can] the CAN link as the service brings it up (can-setup; modicasd
-     * only checks the values: the kernel owns the link) */
-    int can_bitrate;             /* nominal bit rate [bit/s] */
-    int can_data_bitrate;        /* CAN FD data phase [bit/s] (0: classic CAN) */
-    int can_restart_ms;          /* automatic restart after bus-off [ms] (0: off) */
-    int can_txqueuelen;          /* the interface's transmit queue [frames] */
 
     /* [sim] sensor imperfections of simulated instances */
     double fts_noise_sigma;      /* [N] */

@@ -142,9 +142,10 @@ check "generator: rt_priority 70, service_cpus '0 2-3'" \
 printf '%s\n' "ip link set dev can0 down" "ip link set dev can0 type can bitrate 1000000 restart-ms 100" \
   "ip link set dev can0 txqueuelen 1000" "ip link set dev can0 up" > "$T/can.expected"
 check "can-setup: classic CAN at the configured bitrate, restart-ms, txqueuelen" diff -u "$T/can.expected" "$T/can.txt"
-sed -e 's/^data_bitrate = 0 /data_bitrate = 5000000 /' -e 's/^can = can0 /can = can1,fd /' "$ini" > "$T/fd.ini"
+sed -e 's/^can_data_bitrate = 0 /can_data_bitrate = 5000000 /' -e 's/^can = can0 /can = can1,fd /' "$ini" > "$T/fd.ini"
+check "the FD and the bad ini differ from the installed one" bash -c "! cmp -s '$ini' '$T/fd.ini' && ! cmp -s '$ini' '$T/badcan.ini'"
 check "can-setup: CAN FD on can1" bash -c "'$R/usr/lib/modicas/can-setup' --config '$T/fd.ini' --dry-run | grep -qx 'ip link set dev can1 type can bitrate 1000000 dbitrate 5000000 fd on restart-ms 100'"
-sed -e 's/^bitrate = 1000000 /bitrate = fast /' "$ini" > "$T/badcan.ini"
+sed -e 's/^can_bitrate = 1000000 /can_bitrate = fast /' "$ini" > "$T/badcan.ini"
 "$R/usr/lib/modicas/can-setup" --config "$T/badcan.ini" --dry-run > /dev/null 2>&1
 check "can-setup: a bad value is exit 2" test $? -eq 2
 sed -e 's/^can = can0 /can = vcan0 /' "$ini" > "$T/vcan.ini"

@@ -1,5 +1,6 @@
 // The systemd notification side of modicasd (firmware/comm/svc_notify.h) and
-// the service's configuration keys ([can], [executive] service_cpus).
+// the service's configuration keys ([executive] service_cpus, the CAN link's
+// [hal] can_* that can-setup applies).
 // Oracle: a datagram socket bound by the test reads what was sent, byte for
 // byte; the watchdog gate is driven with hand-made tick/beat sequences.
 #include <gtest/gtest.h>
@@ -160,7 +161,7 @@ TEST(SvcWatchdog, PingsAtHalfTheIntervalOnlyWithProgressOfBoth) {
   svc_notify_close(&n);
 }
 
-TEST(ServiceConfig, CanKeysAndServiceCpusAreReadAndChecked) {
+TEST(ServiceConfig, ServiceCpusAndTheCanLinkAreReadAndChecked) {
   modicas_config c;
   config_defaults(&c);
   EXPECT_EQ(c.can_bitrate, 1000000);
@@ -170,8 +171,8 @@ TEST(ServiceConfig, CanKeysAndServiceCpusAreReadAndChecked) {
   EXPECT_STREQ(c.service_cpus, "");
   char err[256];
   ASSERT_EQ(config_load_string(&c,
-                               "[executive]\nservice_cpus = 0 2-3\n[can]\nbitrate = 500000\n"
-                               "data_bitrate = 5000000\nrestart_ms = 50\ntxqueuelen = 128\n",
+                               "[executive]\nservice_cpus = 0 2-3\n[hal]\ncan_bitrate = 500000\n"
+                               "can_data_bitrate = 5000000\ncan_restart_ms = 50\ncan_txqueuelen = 128\n",
                                "t.ini", err, sizeof err),
             0)
       << err;
@@ -180,14 +181,14 @@ TEST(ServiceConfig, CanKeysAndServiceCpusAreReadAndChecked) {
   EXPECT_EQ(c.can_restart_ms, 50);
   EXPECT_EQ(c.can_txqueuelen, 128);
   EXPECT_STREQ(c.service_cpus, "0 2-3");
-  EXPECT_EQ(config_load_string(&c, "[can]\nbitrate = 2000000\n", "t.ini", err, sizeof err), -1);
-  EXPECT_EQ(config_load_string(&c, "[can]\nbitrate = 1000000\ndata_bitrate = 500000\n", "t.ini", err,
-                               sizeof err),
+  EXPECT_EQ(config_load_string(&c, "[hal]\ncan_bitrate = 2000000\n", "t.ini", err, sizeof err), -1);
+  EXPECT_EQ(config_load_string(&c, "[hal]\ncan_bitrate = 1000000\ncan_data_bitrate = 500000\n", "t.ini",
+                               err, sizeof err),
             -1);
   EXPECT_NE(std::string(err).find("data_bitrate"), std::string::npos) << err;
   EXPECT_EQ(config_load_string(&c, "[executive]\nservice_cpus = all\n", "t.ini", err, sizeof err), -1);
   EXPECT_NE(std::string(err).find("service_cpus"), std::string::npos) << err;
-  EXPECT_EQ(config_load_string(&c, "[can]\ntxqueuelen = 0\n", "t.ini", err, sizeof err), -1);
+  EXPECT_EQ(config_load_string(&c, "[hal]\ncan_txqueuelen = 0\n", "t.ini", err, sizeof err), -1);
   // the shipped file carries the defaults
   modicas_config f, d;
   config_defaults(&f);
