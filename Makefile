@@ -292,4 +292,4 @@ all: $(PROGRAMS) $(HAL_MODULES) $(MODEL_FILES)
 bench-run: $(BENCH_STEPS)
 $(PROGRAMS): | $(MODEL_FILES)
 
--include $(shell find $(BUILD) -name '*.d' 2>/dev/null)
+-include $(shell find $(BUILD) -name '*.d' -type f 2>/dev/null)

@@ -122,6 +122,7 @@ static const key_desc keys[] = {
     D("executive", "pace", pace, 1, 1.0, 0.0, 100.0),
     { "executive", "rt_priority", K_INT, OFF(rt_priority), 1, 1, 1, 99, 0 },
     { "executive", "rt_cpu", K_INT, OFF(rt_cpu), 1, 1, -1, 1023, 0 },
+    { "executive", "service_cpus", K_STRING, OFF(service_cpus), 1, 1, 0, 0, CFG_HAL_NAME_LEN },
     D("executive", "max_time_s", max_time, 1, 1.0, 0.0, 1e7),
     { "loops", "hpl_fts", K_BOOL, OFF(loop_fts), 1, 1, 0, 1, 0 },
     { "loops", "hpl_nav", K_BOOL, OFF(loop_nav), 1, 1, 0, 1, 0 },
@@ -333,6 +334,17 @@ int config_validate(const modicas_config *c, char *err, size_t errlen)
         }
         if (c->q0[i] < c->q_min[i] + c->joint_margin || c->q0[i] > c->q_max[i] - c->joint_margin) {
             snprintf(err, errlen, "[hal] q0_deg: joint %d outside its limits (minus the margin)", i + 1);
+            return -1;
+        }
+    }
+    if (c->can_data_bitrate != 0 && c->can_data_bitrate < c->can_bitrate) {
+        snprintf(err, errlen, "[hal] can_data_bitrate must be 0 (classic CAN) or at least can_bitrate");
+        return -1;
+    }
+    for (const char *p = c->service_cpus; *p; p++) {
+        if (!((*p >= '0' && *p <= '9') || *p == ' ' || *p == ',' || *p == '-')) {
+            snprintf(err, errlen, "[executive] service_cpus: '%s' is not a CPU list "
+                                  "(numbers and ranges, e.g. \"0 2-3\")", c->service_cpus);
             return -1;
         }
     }

@@ -35,6 +35,9 @@ typedef struct {
     double pace;                 /* sim clock: 0 = as fast as possible, 1 = real time */
     int rt_priority;             /* SCHED_FIFO priority in realtime mode */
     int rt_cpu;                  /* CPU to pin the cycle to (-1: none) */
+    char service_cpus[CFG_HAL_NAME_LEN]; /* CPUs of the non-real-time side, a systemd
+                                  * CPUAffinity= list ("" = all; read by the unit
+                                  * generator, docs/deployment.md) */
     double max_time;             /* stop after this much (sim) time [s] (0: no limit) */
 
     /* [loops] which task loops run and their rates */
