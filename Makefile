@@ -53,6 +53,16 @@ KIN_OBJ  := $(KIN_SRC:%.c=$(OBJ)/%.o)
 KIN_AOBJ := $(KIN_SRC:%.c=$(ASANOBJ)/%.o)
 KIN_LIB  := $(BUILD)/lib/libmodicas_kin.a
 
+# libmodicas_proto (C11, PIC, static): the protocol's leaf library - wire
+# structs, codec, names, the text form of a command (proto/*.c but the
+# proto_tool program). It compiles with -Iproto only: an include of firmware/
+# or hal/ is a build error. Linked into the firmware, libmodicas and the tools.
+PROTO_SRC  := $(filter-out proto/proto_tool.c,$(wildcard proto/*.c))
+PROTO_OBJ  := $(PROTO_SRC:%.c=$(OBJ)/%.o)
+PROTO_AOBJ := $(PROTO_SRC:%.c=$(ASANOBJ)/%.o)
+PROTO_LIB  := $(BUILD)/lib/libmodicas_proto.a
+PROTO_CPPFLAGS := -Iproto -MMD -MP
+
 # The firmware proper (C11): runtime, comm, controllers, sensor loops, HAL.
 FW_SRC  := $(wildcard firmware/core/*.c firmware/comm/*.c firmware/control/*.c \
                       firmware/fts/*.c firmware/nav/*.c firmware/vf/*.c hal/*.c)
@@ -145,6 +155,14 @@ $(BUILD)/lib/libmodicas_kin_asan.a: $(KIN_AOBJ)
 	@mkdir -p $(@D)
 	$(AR) rcs $@ $^
 
+$(PROTO_LIB): $(PROTO_OBJ)
+	@mkdir -p $(@D)
+	$(AR) rcs $@ $^
+
+$(BUILD)/lib/libmodicas_proto_asan.a: $(PROTO_AOBJ)
+	@mkdir -p $(@D)
+	$(AR) rcs $@ $^
+
 $(FW_LIB): $(FW_OBJ)
 	@mkdir -p $(@D)
 	$(AR) rcs $@ $^
@@ -161,9 +179,9 @@ $(BUILD)/lib/libmodicas_sim_asan.a: $(SIM_AOBJ)
 	@mkdir -p $(@D)
 	$(AR) rcs $@ $^
 
-ALL_LIBS      := $(FW_LIB) $(SIM_LIB) $(KIN_LIB)
+ALL_LIBS      := $(FW_LIB) $(SIM_LIB) $(KIN_LIB) $(PROTO_LIB)
 ALL_LIBS_ASAN := $(BUILD)/lib/libmodicas_fw_asan.a $(BUILD)/lib/libmodicas_sim_asan.a \
-                 $(BUILD)/lib/libmodicas_kin_asan.a
+                 $(BUILD)/lib/libmodicas_kin_asan.a $(BUILD)/lib/libmodicas_proto_asan.a
 # The firmware and the plant refer to each other only through the HAL
 # registry; --start-group lets the linker resolve that in any order.
 LINK_ALL      = -Wl,--start-group $(1) -Wl,--end-group $(SIM_LIBS) $(FW_LIBS)
@@ -204,6 +222,10 @@ $(ASANOBJ)/tests/%.o: CPPFLAGS += -DMODICAS_SOURCE_DIR=\"$(CURDIR)\"
 $(OBJ)/sim_hal/%.o: CPPFLAGS += -DMODICAS_MODEL_PATH=\"$(CURDIR)/sim_hal/models/pa10_6c.xml\"
 $(ASANOBJ)/sim_hal/%.o: CPPFLAGS += -DMODICAS_MODEL_PATH=\"$(CURDIR)/sim_hal/models/pa10_6c.xml\"
 $(OBJ)/bench/%.o: CXXFLAGS += $(KDL_CFLAGS)
+# proto/: its own directory only, position-independent (libmodicas.so).
+$(OBJ)/proto/%.o: CPPFLAGS := $(PROTO_CPPFLAGS)
+$(OBJ)/proto/%.o: CFLAGS += -fPIC
+$(ASANOBJ)/proto/%.o: CPPFLAGS := $(PROTO_CPPFLAGS)
 
 $(OBJ)/%.o: %.c
 	@mkdir -p $(@D)

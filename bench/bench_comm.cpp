@@ -50,8 +50,8 @@
 #include <vector>
 
 extern "C" {
-#include "comm/dds_security.h"
-#include "comm/proto.h"
+#include "dds_security.h"
+#include "comm/cpm_wire.h"
 #include "libmodicas.h"
 #include "modicas_dds.h"
 }
@@ -360,12 +360,12 @@ int main(int argc, char **argv) {
   command jv{};
   jv.kind = CMD_JVEL;
   std::vector<uint8_t> cmd_pkt(PROTO_PACKET_MAX);
-  cmd_pkt.resize(static_cast<size_t>(proto_encode_command(&jv, cmd_pkt.data(), cmd_pkt.size())));
+  cmd_pkt.resize(static_cast<size_t>(cpm_encode_command(&jv, cmd_pkt.data(), cmd_pkt.size())));
   ack done{};
   done.kind = ACK_CMD_DONE;
   done.cmd = CMD_JVEL;
   std::vector<uint8_t> ack_pkt(PROTO_PACKET_MAX);
-  ack_pkt.resize(static_cast<size_t>(proto_encode_ack(&done, ack_pkt.data(), ack_pkt.size())));
+  ack_pkt.resize(static_cast<size_t>(cpm_encode_ack(&done, ack_pkt.data(), ack_pkt.size())));
 
   // ---- the target and the bare partner ------------------------------------------------
   pid_t target = fork();

@@ -33,7 +33,7 @@ $(DDS_GEN_C) $(DDS_GEN_H) &: $(DDS_IDL)
 
 $(DDS_GEN_OBJ): $(DDS_GEN_C) $(DDS_GEN_H)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -I$(DDS_GEN) -c $< -o $@
+	$(CC) $(CFLAGS) -fPIC -I$(DDS_GEN) -c $< -o $@
 
 $(DDS_GEN_AOBJ): $(DDS_GEN_C) $(DDS_GEN_H)
 	@mkdir -p $(@D)
@@ -47,34 +47,62 @@ $(DDS_FW_OBJ): $(DDS_GEN_H)
 $(DDS_FW_OBJ): CPPFLAGS += -I$(DDS_GEN)
 
 # ---- libmodicas (host, C) ---------------------------------------------------------
+# A shared library (soname libmodicas.so.$(MODLIB_SOVERSION)) with libmodicas_proto
+# inside, and a static one for the in-process tests. It compiles with
+# HOST_CPPFLAGS: proto/, host_tools/lib and the kin library's headers only
+# (build/hostinc/kin -> firmware/kin), so an include of firmware/ or hal/ from
+# a host tool is a build error (docs/architecture.md, "Dependencies").
 MODLIB_SRC := $(wildcard host_tools/lib/*.c)
 MODLIB_OBJ := $(MODLIB_SRC:%.c=$(OBJ)/%.o)
 MODLIB     := $(BUILD)/lib/libmodicas.a
+MODLIB_SOVERSION := 0
+MODLIB_VERSION   := 0.1.0
+MODLIB_SO        := $(BUILD)/lib/libmodicas.so.$(MODLIB_VERSION)
+MODLIB_SONAME    := libmodicas.so.$(MODLIB_SOVERSION)
+HOSTINC          := $(BUILD)/hostinc
+HOST_CPPFLAGS    := -Iproto -Ihost_tools/lib -I$(HOSTINC) -MMD -MP
 
-$(MODLIB_OBJ): $(DDS_GEN_H)
-$(MODLIB_OBJ): CPPFLAGS += -I$(DDS_GEN) -Ihost_tools/lib
+$(HOSTINC)/kin:
+	@mkdir -p $(@D)
+	ln -sfn $(CURDIR)/firmware/kin $@
+
+$(MODLIB_OBJ): $(DDS_GEN_H) | $(HOSTINC)/kin
+$(MODLIB_OBJ): CPPFLAGS := $(HOST_CPPFLAGS) -I$(DDS_GEN)
+$(MODLIB_OBJ): CFLAGS += -fPIC
 
 $(MODLIB): $(MODLIB_OBJ)
 	@mkdir -p $(@D)
 	$(AR) rcs $@ $^
 
-# The host links the firmware's pure code only (protocol, scenario syntax,
-# names); the linker takes just those objects from the archives.
-HOST_LINK = $(MODLIB) $(FW_LIB) $(KIN_LIB) $(DDS_LIBS) -lpthread -lm
+$(MODLIB_SO): $(MODLIB_OBJ) $(DDS_GEN_OBJ) $(PROTO_LIB)
+	@mkdir -p $(@D)
+	$(CC) -shared -Wl,-soname,$(MODLIB_SONAME) -Wl,--no-undefined -o $@ $(MODLIB_OBJ) $(DDS_GEN_OBJ) \
+	  -Wl,--whole-archive $(PROTO_LIB) -Wl,--no-whole-archive $(DDS_LIBS) -lpthread -lm
+	ln -sfn libmodicas.so.$(MODLIB_VERSION) $(BUILD)/lib/$(MODLIB_SONAME)
+	ln -sfn $(MODLIB_SONAME) $(BUILD)/lib/libmodicas.so
+
+# Host programs link the shared library (found next to them: $ORIGIN/../lib)
+# and the kin library; nothing of the firmware.
+HOST_LINK = -L$(BUILD)/lib -Wl,-rpath,'$$ORIGIN/../lib' -lmodicas $(KIN_LIB) -lm
 
 # ---- the modicas CLI (C++17, CLI11, nlohmann-json) -----------------------------
 CLI_SRC := $(wildcard host_tools/modicas/*.cpp)
 CLI_OBJ := $(CLI_SRC:%.cpp=$(OBJ)/%.o)
-$(CLI_OBJ): CPPFLAGS += -Ihost_tools/lib
+$(CLI_OBJ): CPPFLAGS := $(HOST_CPPFLAGS)
+$(CLI_OBJ): | $(HOSTINC)/kin
+# TEMPORARY: calibrate-tool still uses the firmware's configuration loader and
+# HPL-FTS's tool calibration (see docs/architecture.md).
+CALTOOL_OBJ := $(OBJ)/host_tools/modicas/calibrate_tool.o $(OBJ)/host_tools/modicas/main.o
+$(CALTOOL_OBJ): CPPFLAGS := $(HOST_CPPFLAGS) -Ifirmware
 
-$(BIN)/modicas: $(CLI_OBJ) $(MODLIB) $(FW_LIB) $(KIN_LIB)
+$(BIN)/modicas: $(CLI_OBJ) $(MODLIB_SO) $(KIN_LIB)
 	@mkdir -p $(@D)
-	$(CXX) $(CXXFLAGS) -o $@ $(CLI_OBJ) $(HOST_LINK) -linih
+	$(CXX) $(CXXFLAGS) -o $@ $(CLI_OBJ) $(HOST_LINK) $(FW_LIB) $(KIN_LIB) -linih
 
 # ---- proto_tool ---------------------------------------------------------------------
-$(BIN)/proto_tool: $(OBJ)/proto/proto_tool.o $(FW_LIB) $(KIN_LIB)
+$(BIN)/proto_tool: $(OBJ)/proto/proto_tool.o $(PROTO_LIB)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -o $@ $< $(FW_LIB) $(KIN_LIB) -lm
+	$(CC) $(CFLAGS) -o $@ $< $(PROTO_LIB) -lm
 
 .PHONY: protocol-doc protocol-golden protocol-corpus dds-test bench-comm
 
@@ -118,7 +146,8 @@ dds-test: $(BIN)/dds_tests $(BIN)/modicasd $(BIN)/modicas $(BIN)/proto_tool
 MODLIB_AOBJ := $(MODLIB_SRC:%.c=$(ASANOBJ)/%.o)
 DDST_AOBJ   := $(DDST_SRC:%.cpp=$(ASANOBJ)/%.o)
 $(MODLIB_AOBJ) $(DDST_AOBJ): $(DDS_GEN_H)
-$(MODLIB_AOBJ): CPPFLAGS += -I$(DDS_GEN) -Ihost_tools/lib
+$(MODLIB_AOBJ): CPPFLAGS := $(HOST_CPPFLAGS) -I$(DDS_GEN)
+$(MODLIB_AOBJ): | $(HOSTINC)/kin
 $(DDST_AOBJ): CPPFLAGS += -I$(DDS_GEN) -Ihost_tools/lib -DMODICAS_BIN_DIR=\"$(CURDIR)/$(BIN)\"
 
 $(BIN)/dds_tests_asan: $(DDST_AOBJ) $(MODLIB_AOBJ) $(ALL_LIBS_ASAN)

@@ -25,7 +25,7 @@ FUZZ_FLAGS := -std=c11 -Wall -Wextra -Werror -g -O1 -fsanitize=fuzzer,address,un
 FUZZ_NAMES := proto can_frames can_master scenario config
 
 FUZZ_KIN        := firmware/kin/kin_quat.c firmware/kin/kin_math.c
-FUZZ_SRC_proto  := firmware/comm/proto.c firmware/core/command.c $(FUZZ_KIN)
+FUZZ_SRC_proto  := proto/proto.c proto/proto_names.c firmware/comm/cpm_wire.c firmware/core/command.c $(FUZZ_KIN)
 FUZZ_CAN        := hal/can_pdo.c hal/can_sdo.c hal/can_cia402.c hal/can_fault.c hal/can_io.c \
                    firmware/core/flagnames.c
 FUZZ_SRC_can_frames := $(FUZZ_CAN)
@@ -36,7 +36,8 @@ FUZZ_SRC_can_master := $(FUZZ_CAN) hal/hal.c hal/hal_ideal.c \
                    $(filter-out sim_hal/pa10-sim/main.c,$(wildcard sim_hal/pa10-sim/*.c)) \
                    $(wildcard firmware/kin/*.c)
 FUZZ_DEP_can_master := hal/pa10_can.c
-FUZZ_SRC_scenario := firmware/core/scenario.c firmware/comm/proto.c firmware/core/command.c \
+FUZZ_SRC_scenario := firmware/core/scenario.c proto/proto.c proto/proto_names.c proto/proto_text.c \
+                   firmware/comm/cpm_wire.c firmware/core/command.c \
                    firmware/vf/vf_spec.c firmware/vf/vf_spline.c firmware/control/ctl_params.c $(wildcard firmware/kin/*.c)
 FUZZ_SRC_config := firmware/core/config.c firmware/core/numlist.c
 FUZZ_LIBS_config := -linih

@@ -4,8 +4,8 @@
 #   make pki              a test PKI into build/pki/ (scripts/make-pki.sh)
 #   make security-test    the security tests (tests/security/run.sh)
 #
-# firmware/comm/dds_security.c comes in with FW_SRC (firmware/comm/*.c); it
-# needs OpenSSL's libcrypto (the security plugins use the same library).
+# proto/dds_security.c comes in with libmodicas_proto (PROTO_SRC, both ends use
+# it); it needs OpenSSL's libcrypto (the security plugins use the same library).
 
 FW_LIBS  += -lcrypto
 DDS_LIBS += -lcrypto
@@ -24,9 +24,9 @@ SEC_PEER := $(BIN)/sec_peer
 $(OBJ)/tests/security/sec_peer.o: $(DDS_GEN_H)
 $(OBJ)/tests/security/sec_peer.o: CPPFLAGS += -I$(DDS_GEN)
 
-$(SEC_PEER): $(OBJ)/tests/security/sec_peer.o $(FW_LIB) $(KIN_LIB)
+$(SEC_PEER): $(OBJ)/tests/security/sec_peer.o $(FW_LIB) $(KIN_LIB) $(PROTO_LIB)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -o $@ $< $(FW_LIB) $(KIN_LIB) $(DDS_LIBS) -lpthread -lm
+	$(CC) $(CFLAGS) -o $@ $< -Wl,--start-group $(FW_LIB) $(KIN_LIB) $(PROTO_LIB) -Wl,--end-group $(DDS_LIBS) -lpthread -lm
 
 security-test: $(PKI_STAMP) $(BIN)/modicasd $(BIN)/modicas $(SEC_PEER)
 	@echo "== DDS Security: authentication, access control, the host-id binding =="

@@ -42,7 +42,7 @@ TSAN_SUPP     := tests/tsan/tsan.supp
 TSAN_OPTS     := halt_on_error=1 second_deadlock_stack=1 history_size=4 \
                  suppressions=$(CURDIR)/$(TSAN_SUPP) log_path=$(CURDIR)/$(TSANOBJ)/reports/tsan
 
-TSAN_FW_OBJ   := $(FW_SRC:%.c=$(TSANOBJ)/%.o) $(TSANOBJ)/gen/modicas_dds.o
+TSAN_FW_OBJ   := $(FW_SRC:%.c=$(TSANOBJ)/%.o) $(PROTO_SRC:%.c=$(TSANOBJ)/%.o) $(TSANOBJ)/gen/modicas_dds.o
 TSAN_SIM_OBJ  := $(SIM_SRC:%.c=$(TSANOBJ)/%.o)
 TSAN_KIN_OBJ  := $(KIN_SRC:%.c=$(TSANOBJ)/%.o)
 TSAN_MOD_OBJ  := $(MODLIB_SRC:%.c=$(TSANOBJ)/%.o)

@@ -16,7 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "comm/proto.h"
+#include "proto.h"
 
 static void hex(FILE *out, const uint8_t *b, int n)
 {
@@ -99,7 +99,7 @@ static int doc(FILE *out)
                 snprintf(sz, sizeof sz, "%d-byte payload", size);
             else
                 snprintf(sz, sizeof sz, "variable payload");
-            const char *kind = cls == PC_COMMAND ? cmd_name((cmd_kind)e->kind)
+            const char *kind = cls == PC_COMMAND ? proto_cmd_name(e->kind)
                                : cls == PC_ACK   ? proto_ack_name(e->kind)
                                                  : (e->kind == 0 ? "TCL-ROB" : "HPL-FTS");
             fprintf(out, "| `0x%04x` | **%s** | | %s | | | %s (%s)%s%s%s |\n", e->id, e->tag, sz, e->doc, kind,
@@ -116,8 +116,8 @@ static int doc(FILE *out)
         fprintf(out, "0x%04x %-10s %s\n", e->id, e->tag, td[0] ? td : "(empty)");
     }
     fprintf(out, "```\n\n### CMD-FAIL codes\n\n| code | name |\n|---|---|\n");
-    for (int c = 1; c <= ERR_OUT_OF_RANGE; c++)
-        fprintf(out, "| %d | `%s` |\n", c, cmd_error_name((cmd_error)c));
+    for (int c = 1; c < PROTO_ERR__COUNT; c++)
+        fprintf(out, "| %d | `%s` |\n", c, proto_error_name(c));
     fprintf(out, "\n### Bit fields in the telemetry (proto/telemetry_bits.def)\n\n"
                  "TEL_ROB `faults` (also GET_STATE `faults`), `safety`, `drive_bits` (the OR over the "
                  "six drives) and `gvf_flags`; a bit not listed is never set.\n\n"

@@ -15,8 +15,8 @@
 
 #include "comm/cpm_packet.h"
 #include "core/bell.h"
-#include "comm/dds_security.h"
-#include "comm/proto.h"
+#include "dds_security.h"
+#include "comm/cpm_wire.h"
 #include "modicas_dds.h"
 
 #define ACK_DEPTH 256          /* transient-local history: a host matched late still gets its ack */
@@ -293,7 +293,7 @@ static void publish_ack(comm_dds *d, const ack *a)
     }
     s.seq = out.seq;
     uint8_t buf[PROTO_PACKET_MAX];
-    int len = proto_encode_ack(&out, buf, sizeof(buf));
+    int len = cpm_encode_ack(&out, buf, sizeof(buf));
     if (len < 0)
         return;
     s.packet._buffer = buf;
@@ -319,7 +319,7 @@ void comm_dds_on_ack(void *user, const ack *a)
 static void publish_tel(comm_dds *d, int loop, const telemetry_sample *s)
 {
     uint8_t buf[PROTO_PACKET_MAX];
-    int len = proto_encode_telemetry(loop, s, buf, sizeof(buf));
+    int len = cpm_encode_telemetry(loop, s, buf, sizeof(buf));
     if (len < 0)
         return;
     modicas_dds_Telemetry t;

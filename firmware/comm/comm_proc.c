@@ -17,7 +17,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "comm/proto.h"
+#include "comm/cpm_wire.h"
 #include "core/bell.h"
 
 #define SLICE_S 1e-3            /* the supervisor's longest sleep (the child rings when it hands over) */

@@ -6,7 +6,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "comm/proto.h"
+#include "comm/cpm_wire.h"
 #include "core/runtime.h"
 
 static cmd_error refuse(cpm *c, cmd_kind kind, uint32_t host, uint32_t seq, cmd_error code,
@@ -51,7 +51,7 @@ cmd_error cpm_handle_packet(cpm *c, const uint8_t *buf, size_t len, uint32_t hos
         snprintf(why, sizeof(why), "unknown flag bits 0x%02x", flags & ~PROTO_FLAGS_KNOWN);
         return refuse(c, kind, host, seq, ERR_OUT_OF_RANGE, why, fail);
     }
-    cmd_error rc = proto_decode_command(buf, len, &cmd, why, sizeof(why));
+    cmd_error rc = cpm_decode_command(buf, len, &cmd, why, sizeof(why));
     if (rc != ERR_NONE)
         return refuse(c, kind, host, seq, rc, why, fail);
     cmd.seq = seq;

@@ -1,6 +1,6 @@
 /*
  * cpm_packet.h - the CPM's network front (thesis 4.2.4, Fig. 4.6): one
- * packet from a host, decoded by the MDL (firmware/comm/proto.h), then
+ * packet from a host, decoded by the MDL (proto/proto.h; translated by cpm_wire.h), then
  * the same checks as every command (cpm_handle: state, owner,
  * plausibility, hand-over). Pure: no DDS, so tests and the fuzz harness
  * run the real path without a network.

@@ -17,7 +17,7 @@
 
 #include <dds/dds.h>
 
-#include "comm/dds_security.h"
+#include "dds_security.h"
 #include "modicas_dds.h"
 
 #define ACK_STASH 64
@@ -40,7 +40,7 @@ struct modicas_client {
     int nentries;
     modicas_mdl_entry entries[MODICAS_MDL_MAX];
     /* acks of this client that came while another was awaited */
-    ack stash[ACK_STASH];
+    proto_ack stash[ACK_STASH];
     int nstash;
     /* DRM */
     dds_entity_t r_tel, ws_tel, rc_tel, gc_tel;
@@ -465,7 +465,7 @@ void modicas_close(modicas_client *m)
 
 /* ---- the CSM ------------------------------------------------------------------------- */
 
-static int decode_ack(const modicas_client *m, const uint8_t *buf, size_t len, ack *a)
+static int decode_ack(const modicas_client *m, const uint8_t *buf, size_t len, proto_ack *a)
 {
     uint16_t id;
     memset(a, 0, sizeof(*a));
@@ -483,30 +483,30 @@ static int decode_ack(const modicas_client *m, const uint8_t *buf, size_t len, a
         return -1;
     a->seq = (uint32_t)x[0];
     if ((x = proto_values_get(&e->layout, &v, "cmd", &n)) && n == 1)
-        a->cmd = (cmd_kind)(int)x[0];
+        a->cmd = (uint32_t)x[0];
     if ((x = proto_values_get(&e->layout, &v, "tick", &n)) && n == 1)
         a->tick = (uint64_t)x[0];
     if ((x = proto_values_get(&e->layout, &v, "code", &n)) && n == 1)
-        a->code = (cmd_error)(int)x[0];
+        a->code = (uint32_t)x[0];
     if ((x = proto_values_get(&e->layout, &v, "data", &n))) {
-        a->ndata = (uint8_t)(n < ACK_MAX_DATA ? n : ACK_MAX_DATA);
+        a->ndata = (uint8_t)(n < PROTO_ACK_MAX_DATA ? n : PROTO_ACK_MAX_DATA);
         for (int i = 0; i < a->ndata; i++)
             a->data[i] = x[i];
     }
     if (proto_layout_find(&e->layout, "reason") >= 0)
         copy_str(a->reason, sizeof(a->reason), v.str);
     /* Which kind: by the tag the target gave this ID. */
-    if (strcmp(e->tag, "CMD_DONE") == 0) a->kind = ACK_CMD_DONE;
-    else if (strcmp(e->tag, "CMD_FAIL") == 0) a->kind = ACK_CMD_FAIL;
-    else if (strcmp(e->tag, "TSK_DONE") == 0) a->kind = ACK_TSK_DONE;
-    else if (strcmp(e->tag, "INIT_DONE") == 0) a->kind = ACK_INIT_DONE;
+    if (strcmp(e->tag, "CMD_DONE") == 0) a->kind = PROTO_ACK_CMD_DONE;
+    else if (strcmp(e->tag, "CMD_FAIL") == 0) a->kind = PROTO_ACK_CMD_FAIL;
+    else if (strcmp(e->tag, "TSK_DONE") == 0) a->kind = PROTO_ACK_TSK_DONE;
+    else if (strcmp(e->tag, "INIT_DONE") == 0) a->kind = PROTO_ACK_INIT_DONE;
     else return -1;
     return 0;
 }
 
 /* Waits for an ack of this client with seq and one of the kinds (bit mask
  * of 1 << ack_kind). 1 if found, 0 on timeout. */
-static int wait_ack(modicas_client *m, uint32_t seq, unsigned kinds, double t_end, ack *out)
+static int wait_ack(modicas_client *m, uint32_t seq, unsigned kinds, double t_end, proto_ack *out)
 {
     for (;;) {
         for (int i = 0; i < m->nstash; i++)
@@ -527,7 +527,7 @@ static int wait_ack(modicas_client *m, uint32_t seq, unsigned kinds, double t_en
                 const modicas_dds_Ack *s = samples[i];
                 if (s->client != m->client)
                     continue;
-                ack a;
+                proto_ack a;
                 if (decode_ack(m, s->packet._buffer, s->packet._length, &a) != 0)
                     continue;
                 if (!found && a.seq == seq && (kinds & (1u << a.kind))) {
@@ -580,31 +580,31 @@ int modicas_send_packet(modicas_client *m, const uint8_t *pkt, size_t len, uint8
     if (rc != DDS_RETCODE_OK)
         return ddsfail(err, errlen, "write Command", rc);
     const char *tag = res->entry ? res->entry->tag : "?";
-    if (!wait_ack(m, s.seq, (1u << ACK_CMD_DONE) | (1u << ACK_CMD_FAIL), t_end, &res->done)) {
+    if (!wait_ack(m, s.seq, (1u << PROTO_ACK_CMD_DONE) | (1u << PROTO_ACK_CMD_FAIL), t_end, &res->done)) {
         set_err(err, errlen, "%s: no CMD-DONE / CMD-FAIL within %.1f s", tag, t_end - t0);
         return MODICAS_E_TIMEOUT;
     }
     res->rtt_s = modicas_now() - t0;
-    if (res->done.kind == ACK_CMD_FAIL) {
-        set_err(err, errlen, "%s refused: %s: %s", tag, cmd_error_name(res->done.code),
+    if (res->done.kind == PROTO_ACK_CMD_FAIL) {
+        set_err(err, errlen, "%s refused: %s: %s", tag, proto_error_name(res->done.code),
                 res->done.reason);
         return MODICAS_E_REFUSED;
     }
-    if (res->done.cmd == CMD_INIT) {
-        ack a;
-        if (!wait_ack(m, s.seq, 1u << ACK_INIT_DONE, t_end, &a)) {
+    if (res->done.cmd == PROTO_CMD_INIT) {
+        proto_ack a;
+        if (!wait_ack(m, s.seq, 1u << PROTO_ACK_INIT_DONE, t_end, &a)) {
             set_err(err, errlen, "%s: no INIT-DONE within %.1f s", tag, t_end - t0);
             return MODICAS_E_TIMEOUT;
         }
     }
     if (flags & PROTO_FLAG_WAIT) {
-        if (!wait_ack(m, s.seq, 1u << ACK_TSK_DONE, t_end, &res->task)) {
+        if (!wait_ack(m, s.seq, 1u << PROTO_ACK_TSK_DONE, t_end, &res->task)) {
             set_err(err, errlen, "%s: no TSK-DONE within %.1f s", tag, t_end - t0);
             return MODICAS_E_TIMEOUT;
         }
         res->got_task = 1;
-        if (res->task.code != ERR_NONE) {
-            set_err(err, errlen, "%s did not complete: %s: %s", tag, cmd_error_name(res->task.code),
+        if (res->task.code != PROTO_ERR_NONE) {
+            set_err(err, errlen, "%s did not complete: %s: %s", tag, proto_error_name(res->task.code),
                     res->task.reason);
             return MODICAS_E_TASK;
         }
@@ -637,7 +637,7 @@ int modicas_send_named(modicas_client *m, const char *tag, const proto_named *va
                                err, errlen);
 }
 
-int modicas_send_command(modicas_client *m, const command *c, unsigned flags, double timeout_s,
+int modicas_send_command(modicas_client *m, const proto_command *c, unsigned flags, double timeout_s,
                          modicas_result *res, char *err, size_t errlen)
 {
     proto_named vals[PROTO_MAX_FIELDS];
@@ -645,7 +645,7 @@ int modicas_send_command(modicas_client *m, const command *c, unsigned flags, do
     const proto_entry *pe = NULL;
     int n = proto_command_named(c, &pe, vals, storage, PROTO_MAX_SLOTS);
     if (n < 0 || !pe) {
-        set_err(err, errlen, "command %s has no instance in this host's table", cmd_name(c->kind));
+        set_err(err, errlen, "command %s has no instance in this host's table", proto_cmd_name(c->kind));
         return MODICAS_E_USAGE;
     }
     return modicas_send_named(m, pe->tag, vals, n, flags, timeout_s, res, err, errlen);

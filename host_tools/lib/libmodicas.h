@@ -32,8 +32,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "comm/proto.h"
-#include "core/command.h"
+#include "proto.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -76,8 +75,8 @@ typedef struct {
 } modicas_mdl_entry;
 
 typedef struct {
-    ack done;                   /* CMD-DONE, or the CMD-FAIL */
-    ack task;                   /* TSK-DONE (MODICAS_WAIT) */
+    proto_ack done;             /* CMD-DONE, or the CMD-FAIL */
+    proto_ack task;             /* TSK-DONE (MODICAS_WAIT) */
     int got_task;
     const modicas_mdl_entry *entry;   /* the instance sent */
     double rtt_s;               /* send -> CMD-DONE/CMD-FAIL [s] */
@@ -126,9 +125,9 @@ const char *modicas_target_name(const modicas_client *m);
 int modicas_send_named(modicas_client *m, const char *tag, const proto_named *vals, int nvals,
                        unsigned flags, double timeout_s, modicas_result *res, char *err,
                        size_t errlen);
-/* A command struct (e.g. from scenario_parse_command), through the
- * compiled table's names, encoded by the received MDL. */
-int modicas_send_command(modicas_client *m, const command *c, unsigned flags, double timeout_s,
+/* A wire command (e.g. from proto_text_command, proto_text.h), through
+ * the compiled table's names, encoded by the received MDL. */
+int modicas_send_command(modicas_client *m, const proto_command *c, unsigned flags, double timeout_s,
                          modicas_result *res, char *err, size_t errlen);
 /* Raw bytes (tests of the target's decoder). */
 int modicas_send_packet(modicas_client *m, const uint8_t *pkt, size_t len, uint8_t flags,

@@ -12,7 +12,7 @@
 extern "C" {
 #include "core/config.h"
 #include "core/runtime_params.h"
-#include "core/scenario.h"
+#include "proto_text.h"
 #include "kin/kin_math.h"
 }
 
@@ -95,9 +95,9 @@ void on_tel(void *user, const modicas_tel *t) {
 
 int send_text(modicas_client *m, const std::string &text, bool wait, double timeout, modicas_result *res,
               std::string *err) {
-  command c;
+  proto_command c;
   char e[512] = "";
-  if (scenario_parse_command(text.c_str(), &c, e, sizeof e) != 0) {
+  if (proto_text_command(text.c_str(), &c, e, sizeof e) != 0) {
     *err = text + ": " + e;
     return MODICAS_E_USAGE;
   }
@@ -135,9 +135,9 @@ int bring_up(modicas_client *m, std::string *err) {
     return MODICAS_E_REFUSED;
   }
   int state = static_cast<int>(*st);
-  if (state == SYS_CONFIG && (rc = send_text(m, "INIT", false, 30.0, nullptr, err)) != MODICAS_OK) return rc;
-  if (state <= SYS_WAIT && (rc = send_text(m, "START", false, 10.0, nullptr, err)) != MODICAS_OK) return rc;
-  if (state > SYS_RUNNING) {
+  if (state == PROTO_STATE_CONFIG && (rc = send_text(m, "INIT", false, 30.0, nullptr, err)) != MODICAS_OK) return rc;
+  if (state <= PROTO_STATE_WAIT && (rc = send_text(m, "START", false, 10.0, nullptr, err)) != MODICAS_OK) return rc;
+  if (state > PROTO_STATE_RUNNING) {
     *err = "the target is exiting";
     return MODICAS_E_REFUSED;
   }

@@ -30,12 +30,8 @@
 #include <vector>
 
 extern "C" {
-#include "comm/proto.h"
-#include "control/tcl_rob.h"
-#include "core/command.h"
-#include "core/runtime.h"
-#include "core/scenario.h"
 #include "libmodicas.h"
+#include "proto_text.h"
 }
 
 #include "calibrate_tool.hpp"
@@ -226,11 +222,11 @@ int report(const Global &g, int rc, const modicas_result &res, const std::string
       j["rtt_ms"] = res.rtt_s * 1e3;
     }
     if (rc == MODICAS_E_REFUSED) {
-      j["code"] = cmd_error_name(res.done.code);
+      j["code"] = proto_error_name(res.done.code);
       j["code_value"] = static_cast<int>(res.done.code);
       j["reason"] = res.done.reason;
     } else if (rc == MODICAS_E_TASK) {
-      j["code"] = cmd_error_name(res.task.code);
+      j["code"] = proto_error_name(res.task.code);
       j["code_value"] = static_cast<int>(res.task.code);
       j["reason"] = res.task.reason;
     } else if (rc != MODICAS_OK) {
@@ -243,7 +239,7 @@ int report(const Global &g, int rc, const modicas_result &res, const std::string
       std::cout << tag << ": seq " << res.done.seq << " CMD-DONE" << (res.got_task ? ", TSK-DONE" : "")
                 << std::endl;
   } else if (rc == MODICAS_E_REFUSED) {
-    std::cerr << "modicas: " << tag << " refused: " << cmd_error_name(res.done.code) << " ("
+    std::cerr << "modicas: " << tag << " refused: " << proto_error_name(res.done.code) << " ("
               << res.done.code << "): " << res.done.reason << std::endl;
   } else {
     std::cerr << "modicas: " << err << std::endl;
@@ -282,8 +278,8 @@ json get_json(const std::string &var, const modicas_result &res) {
   if (var == "state") {
     uint32_t faults = static_cast<uint32_t>(field("faults", 1)[0]);
     int st = static_cast<int>(field("state", 1)[0]), sub = static_cast<int>(field("substate", 1)[0]);
-    return json{{"state", sys_state_name(static_cast<sys_state>(st))},
-                {"substate", rob_substate_name(static_cast<rob_substate>(sub))},
+    return json{{"state", proto_state_name(st)},
+                {"substate", proto_substate_name(sub)},
                 {"faults", fault_names(faults)},
                 {"faults_value", faults},
                 {"brakes_released", static_cast<int>(field("brakes_released", 1)[0])},
@@ -335,11 +331,11 @@ std::string get_text(const std::string &var, const json &j) {
 // The name `modicas get` takes for a GET variable (NULL if none).
 const char *get_var_name(int var) {
   switch (var) {
-  case VAR_JOINTS: return "joints";
-  case VAR_TCP: return "tcp";
-  case VAR_STATE: return "state";
-  case VAR_WRENCH: return "wrench";
-  case VAR_TIMING: return "timing";
+  case PROTO_VAR_JOINTS: return "joints";
+  case PROTO_VAR_TCP: return "tcp";
+  case PROTO_VAR_STATE: return "state";
+  case PROTO_VAR_WRENCH: return "wrench";
+  case PROTO_VAR_TIMING: return "timing";
   default: return nullptr;
   }
 }
@@ -438,8 +434,8 @@ Line status_line(const modicas_tel &rob, const modicas_tel *fts) {
     m = get(*fts, "m", 3);
   }
   Line l;
-  const char *sname = sys_state_name(static_cast<sys_state>(static_cast<int>(st)));
-  const char *subname = rob_substate_name(static_cast<rob_substate>(static_cast<int>(sub)));
+  const char *sname = proto_state_name(static_cast<int>(st));
+  const char *subname = proto_substate_name(static_cast<int>(sub));
   std::vector<double> qd(6), pmm(3), rpy{roll / kDeg, pitch / kDeg, yaw / kDeg};
   for (int i = 0; i < 6; i++) qd[static_cast<size_t>(i)] = q[static_cast<size_t>(i)] / kDeg;
   for (int i = 0; i < 3; i++) pmm[static_cast<size_t>(i)] = p[static_cast<size_t>(i)] * 1e3;
@@ -627,7 +623,7 @@ int do_run(const Global &g, const std::string &path) {
     std::string text;
     bool sleep;
     double seconds;
-    command c;
+    proto_command c;
   };
   std::vector<Step> steps;
   std::string line;
@@ -651,7 +647,7 @@ int do_run(const Global &g, const std::string &path) {
       s.seconds = sec;
     } else {
       char err[256];
-      if (scenario_parse_command(t.c_str(), &s.c, err, sizeof err) != 0) {
+      if (proto_text_command(t.c_str(), &s.c, err, sizeof err) != 0) {
         report_error(g, MODICAS_E_USAGE, path + ":" + std::to_string(lineno) + ": " + err);
         return kExitUsage;
       }
@@ -671,16 +667,16 @@ int do_run(const Global &g, const std::string &path) {
     char e[512] = "";
     bool wait = s.c.wait != 0;
     rc = modicas_send_command(sess.m, &s.c, wait ? MODICAS_WAIT : 0, timeout_for(g, wait), &res, e, sizeof e);
-    const char *tag = res.entry ? res.entry->tag : cmd_name(s.c.kind);
+    const char *tag = res.entry ? res.entry->tag : proto_cmd_name(s.c.kind);
     if (g.json) {
       json j{{"line", s.line}, {"command", s.text}, {"tag", tag}, {"result", result_name(rc)}};
       if (rc == MODICAS_E_REFUSED) {
-        j["code"] = cmd_error_name(res.done.code);
+        j["code"] = proto_error_name(res.done.code);
         j["reason"] = res.done.reason;
       } else if (rc != MODICAS_OK) {
         j["error"] = e;
       }
-      if (rc == MODICAS_OK && s.c.kind == CMD_GET) {
+      if (rc == MODICAS_OK && s.c.kind == PROTO_CMD_GET) {
         j["data"] = std::vector<double>(res.done.data, res.done.data + res.done.ndata);  // SI, wire order
         if (const char *vn = get_var_name(s.c.u.get.var)) {
           try {
@@ -693,7 +689,7 @@ int do_run(const Global &g, const std::string &path) {
     } else {
       if (rc == MODICAS_OK) {
         std::cout << path << ":" << s.line << ": " << s.text << ": done";
-        if (s.c.kind == CMD_GET) {
+        if (s.c.kind == PROTO_CMD_GET) {
           const char *vn = get_var_name(s.c.u.get.var);
           try {
             if (!vn) throw std::runtime_error("unknown variable");
@@ -704,7 +700,7 @@ int do_run(const Global &g, const std::string &path) {
         }
         std::cout << std::endl;
       } else if (rc == MODICAS_E_REFUSED) {
-        std::cerr << path << ":" << s.line << ": " << s.text << ": refused: " << cmd_error_name(res.done.code)
+        std::cerr << path << ":" << s.line << ": " << s.text << ": refused: " << proto_error_name(res.done.code)
                   << ": " << res.done.reason << std::endl;
       } else {
         std::cerr << path << ":" << s.line << ": " << s.text << ": " << e << std::endl;
@@ -1016,9 +1012,9 @@ int main(int argc, char **argv) {
         // the simulated surgeon (a simulated plant only): the syntax of a scenario HAND line
         std::string line = "SET hand";
         for (const auto &a : set_args) line += " " + a;
-        command c;
+        proto_command c;
         char e[256] = "";
-        if (scenario_parse_command(line.c_str(), &c, e, sizeof e) != 0) throw CLI::ValidationError("set hand", e);
+        if (proto_text_command(line.c_str(), &c, e, sizeof e) != 0) throw CLI::ValidationError("set hand", e);
         std::vector<double> mode{c.u.set.v[0]}, f{c.u.set.v[1], c.u.set.v[2], c.u.set.v[3]},
             m{c.u.set.v[4], c.u.set.v[5], c.u.set.v[6]}, sw{c.u.set.v[7]};
         return send_named(g, "SET_HAND", {nv("mode", mode), nv("f", f), nv("m", m), nv("switches", sw)}, false);

@@ -18,7 +18,7 @@
 extern "C" {
 #include "comm/comm_dds.h"
 #include "comm/cpm.h"
-#include "comm/proto.h"
+#include "comm/cpm_wire.h"
 #include "core/config.h"
 #include "core/executive.h"
 #include "core/runtime.h"

@@ -20,7 +20,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "comm/proto.h"
+#include "comm/cpm_wire.h"
 
 #define CHECK(x) do { if (!(x)) __builtin_trap(); } while (0)
 
@@ -53,7 +53,7 @@ static void fuzz_command(const uint8_t *d, size_t n)
 {
     command c;
     char why[160];
-    cmd_error rc = proto_decode_command(d, n, &c, why, sizeof why);
+    cmd_error rc = cpm_decode_command(d, n, &c, why, sizeof why);
     if (rc != ERR_NONE) {
         CHECK(c.kind == CMD_NONE && why[0] != '\0');
         proto_record r;
@@ -66,10 +66,10 @@ static void fuzz_command(const uint8_t *d, size_t n)
     CHECK(c.kind > CMD_NONE && c.kind < CMD__COUNT);
     roundtrip_record(d, n, 1);
     uint8_t out[PROTO_PACKET_MAX];
-    int m = proto_encode_command(&c, out, sizeof out);
+    int m = cpm_encode_command(&c, out, sizeof out);
     CHECK(m > 0);
     command c2;
-    CHECK(proto_decode_command(out, (size_t)m, &c2, why, sizeof why) == ERR_NONE);
+    CHECK(cpm_decode_command(out, (size_t)m, &c2, why, sizeof why) == ERR_NONE);
     CHECK(c2.kind == c.kind);
 }
 
@@ -156,7 +156,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         break;
     case 1: {
         ack a;
-        if (proto_decode_ack(d, n, &a) == 0) {
+        if (cpm_decode_ack(d, n, &a) == 0) {
             CHECK(a.kind >= ACK_CMD_DONE && a.kind <= ACK_INIT_DONE && a.ndata <= ACK_MAX_DATA);
             roundtrip_record(d, n, 1);
         }
@@ -165,7 +165,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     case 2: {
         telemetry_sample s;
         int loop;
-        if (proto_decode_telemetry(d, n, &loop, &s) == 0)
+        if (cpm_decode_telemetry(d, n, &loop, &s) == 0)
             roundtrip_record(d, n, 1);
         break;
     }

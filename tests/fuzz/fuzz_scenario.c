@@ -26,7 +26,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "comm/proto.h"
+#include "comm/cpm_wire.h"
 #include "core/scenario.h"
 
 #define CHECK(x)                                                                 \
@@ -68,19 +68,19 @@ static int line_of(const char *t, int no, char *buf, size_t len)
 static void check_wire(const command *c)
 {
     uint8_t out[PROTO_PACKET_MAX], out2[PROTO_PACKET_MAX];
-    int m = proto_encode_command(c, out, sizeof out);
+    int m = cpm_encode_command(c, out, sizeof out);
     if (m < 0)
         return;
     command d;
     char why[160];
-    cmd_error rc = proto_decode_command(out, (size_t)m, &d, why, sizeof why);
+    cmd_error rc = cpm_decode_command(out, (size_t)m, &d, why, sizeof why);
     CHECK(rc == ERR_NONE || rc == ERR_NOT_FINITE);
     if (rc != ERR_NONE)
         return;
-    CHECK(d.kind == c->kind && proto_entry_of_command(&d) == proto_entry_of_command(c));
-    int m2 = proto_encode_command(&d, out2, sizeof out2);
+    CHECK(d.kind == c->kind && cpm_entry_of_command(&d) == cpm_entry_of_command(c));
+    int m2 = cpm_encode_command(&d, out2, sizeof out2);
     CHECK(m2 == m);
-    if (c->kind == CMD_LIN && proto_entry_of_command(c)->instance == 1) {
+    if (c->kind == CMD_LIN && cpm_entry_of_command(c)->instance == 1) {
         /* roll-pitch-yaw on the wire, a rotation matrix inside: R -> rpy ->
          * R holds to rounding, not to the bit (and so do the bytes) */
         for (int i = 0; i < 3; i++)
@@ -96,10 +96,10 @@ static int same_command(const command *a, const command *b)
 {
     uint8_t x[PROTO_PACKET_MAX], y[PROTO_PACKET_MAX];
     if (a->kind != b->kind || a->wait != b->wait ||
-        proto_entry_of_command(a) != proto_entry_of_command(b))
+        cpm_entry_of_command(a) != cpm_entry_of_command(b))
         return 0;
-    int n = proto_encode_command(a, x, sizeof x);
-    int m = proto_encode_command(b, y, sizeof y);
+    int n = cpm_encode_command(a, x, sizeof x);
+    int m = cpm_encode_command(b, y, sizeof y);
     return n == m && (n < 0 || memcmp(x, y, (size_t)n) == 0);
 }
 

@@ -26,8 +26,8 @@
 
 #include <dds/dds.h>
 
-#include "comm/dds_security.h"
-#include "comm/proto.h"
+#include "dds_security.h"
+#include "comm/cpm_wire.h"
 #include "modicas_dds.h"
 
 static double now_s(void)
@@ -155,7 +155,7 @@ int main(int argc, char **argv)
     memset(&c, 0, sizeof(c));
     c.kind = CMD_INIT;
     uint8_t buf[PROTO_PACKET_MAX];
-    int len = proto_encode_command(&c, buf, sizeof(buf));
+    int len = cpm_encode_command(&c, buf, sizeof(buf));
     if (len < 0) {
         fprintf(stderr, "sec_peer: cannot encode INIT\n");
         dds_delete(pp);
@@ -196,7 +196,7 @@ int main(int argc, char **argv)
             if (!info[i].valid_data || a->client != client)
                 continue;
             ack x;
-            if (proto_decode_ack(a->packet._buffer, a->packet._length, &x) != 0)
+            if (cpm_decode_ack(a->packet._buffer, a->packet._length, &x) != 0)
                 continue;
             acks++;
             last = x;

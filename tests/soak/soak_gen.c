@@ -7,7 +7,7 @@
 #include <string.h>
 
 #include "comm/cpm_packet.h"
-#include "comm/proto.h"
+#include "comm/cpm_wire.h"
 #include "kin/kin_math.h"
 #include "kin/kin_quat.h"
 #include "kin/pa10_kin.h"
@@ -109,7 +109,7 @@ static cmd_error send_as(soak_gen *g, command *c, int wait, int fix, uint32_t ho
                          uint32_t *seq_out)
 {
     uint8_t buf[PROTO_PACKET_MAX];
-    int n = proto_encode_command(c, buf, sizeof(buf));
+    int n = cpm_encode_command(c, buf, sizeof(buf));
     uint32_t seq = ++g->seq;
     if (seq_out)
         *seq_out = seq;

@@ -15,7 +15,7 @@
 #include <vector>
 
 extern "C" {
-#include "comm/proto.h"
+#include "comm/cpm_wire.h"
 #include "kin/kin_quat.h"
 }
 
@@ -140,7 +140,7 @@ TEST(Proto, TableIsConsistent) {
   for (const char *t : {"PTP_Q", "PTP_QVA", "LIN_R", "LIN_RPY", "GET_JOINTS", "GET_TCP", "SET_TCP", "SET_IK",
                         "START_CFG", "INIT_CFG"})
     EXPECT_NE(proto_find_tag(t), nullptr) << t;
-  for (int a = ACK_CMD_DONE; a <= ACK_INIT_DONE; a++) EXPECT_NE(proto_entry_of_ack(static_cast<ack_kind>(a)), nullptr);
+  for (int a = ACK_CMD_DONE; a <= ACK_INIT_DONE; a++) EXPECT_NE(proto_entry_of_ack(a), nullptr);
 }
 
 // Host encoder (MDL type definition, by field name) == target's compiled
@@ -167,12 +167,12 @@ TEST(Proto, EveryCommandInstanceRoundTrips) {
     EXPECT_EQ(hex(a.data(), static_cast<int>(a.size())), hex(b.data(), nb));
 
     command c;
-    ASSERT_EQ(proto_decode_command(a.data(), a.size(), &c, why, sizeof why), ERR_NONE) << why;
+    ASSERT_EQ(cpm_decode_command(a.data(), a.size(), &c, why, sizeof why), ERR_NONE) << why;
     EXPECT_EQ(c.kind, e->kind);
     EXPECT_EQ(c.instance, e->instance);
-    EXPECT_EQ(proto_entry_of_command(&c), e);
+    EXPECT_EQ(cpm_entry_of_command(&c), e);
     proto_record got = ex;
-    got.cmd = c;
+    cpm_to_wire(&c, &got.cmd);
     if (!(e->kind == CMD_LIN && e->instance == 1)) expect_same_fields(e, ex, got);
     // What the instance implies.
     switch (e->kind) {
@@ -182,7 +182,7 @@ TEST(Proto, EveryCommandInstanceRoundTrips) {
     case CMD_LIN:
       if (e->instance == 1) {
         kin_mat3 R;
-        kin_rpy_to_rot(ex.rpy[0], ex.rpy[1], ex.rpy[2], &R);
+        kin_rpy_to_rot(ex.cmd.u.lin.rpy[0], ex.cmd.u.lin.rpy[1], ex.cmd.u.lin.rpy[2], &R);
         for (int k = 0; k < 9; k++) EXPECT_DOUBLE_EQ(c.u.lin.R[k], (&R.m[0][0])[k]);
         for (int k = 0; k < 3; k++) EXPECT_EQ(c.u.lin.p[k], ex.cmd.u.lin.p[k]);
       }
@@ -197,11 +197,11 @@ TEST(Proto, EveryCommandInstanceRoundTrips) {
     }
     // And back: the target's own encoder of the decoded command.
     std::vector<uint8_t> again(PROTO_PACKET_MAX);
-    int na = proto_encode_command(&c, again.data(), again.size());
+    int na = cpm_encode_command(&c, again.data(), again.size());
     ASSERT_GT(na, 0);
     if (e->kind == CMD_LIN && e->instance == 1) {
       command c2;
-      ASSERT_EQ(proto_decode_command(again.data(), static_cast<size_t>(na), &c2, why, sizeof why), ERR_NONE);
+      ASSERT_EQ(cpm_decode_command(again.data(), static_cast<size_t>(na), &c2, why, sizeof why), ERR_NONE);
       for (int k = 0; k < 9; k++) EXPECT_NEAR(c2.u.lin.R[k], c.u.lin.R[k], 1e-12);
     } else {
       EXPECT_EQ(hex(again.data(), na), hex(a.data(), static_cast<int>(a.size())));
@@ -227,7 +227,7 @@ TEST(Proto, EveryAckAndTelemetryPacketRoundTrips) {
     expect_same_fields(e, ex, back);
     // The target's encoders from the structs give the same bytes.
     std::vector<uint8_t> b(PROTO_PACKET_MAX);
-    int nb = e->cls == PC_ACK ? (ex.ack.kind = static_cast<ack_kind>(e->kind), proto_encode_ack(&ex.ack, b.data(), b.size()))
+    int nb = e->cls == PC_ACK ? (ex.ack.kind = static_cast<uint16_t>(e->kind), proto_encode_ack(&ex.ack, b.data(), b.size()))
                               : proto_encode_telemetry(e->kind, &ex.tel, b.data(), b.size());
     ASSERT_GT(nb, 0);
     EXPECT_EQ(hex(b.data(), nb), hex(a.data(), static_cast<int>(a.size())));
@@ -249,13 +249,13 @@ TEST(Proto, EveryAckAndTelemetryPacketRoundTrips) {
     }
     if (e->cls == PC_ACK) {
       ack ad;
-      ASSERT_EQ(proto_decode_ack(a.data(), a.size(), &ad), 0);
+      ASSERT_EQ(cpm_decode_ack(a.data(), a.size(), &ad), 0);
       EXPECT_EQ(ad.kind, e->kind);
       EXPECT_EQ(ad.seq, ex.ack.seq);
     } else {
       telemetry_sample s;
       int loop = -1;
-      ASSERT_EQ(proto_decode_telemetry(a.data(), a.size(), &loop, &s), 0);
+      ASSERT_EQ(cpm_decode_telemetry(a.data(), a.size(), &loop, &s), 0);
       EXPECT_EQ(loop, e->kind);
       EXPECT_EQ(s.tick, ex.tel.tick);
     }
@@ -318,7 +318,7 @@ TEST(Proto, HandWrittenPacketsFollowTheDocumentedLayout) {
     command c{};
     c.kind = CMD_ABORT;
     uint8_t b[16];
-    ASSERT_EQ(proto_encode_command(&c, b, sizeof b), 6);
+    ASSERT_EQ(cpm_encode_command(&c, b, sizeof b), 6);
     EXPECT_EQ(hex(b, 6), "000000000001");
   }
   // PTP(q) to 0 30 90 0 60 0 deg.
@@ -333,7 +333,7 @@ TEST(Proto, HandWrittenPacketsFollowTheDocumentedLayout) {
     }
     auto want = packet(0x0900, pl);
     uint8_t b[128];
-    int n = proto_encode_command(&c, b, sizeof b);
+    int n = cpm_encode_command(&c, b, sizeof b);
     ASSERT_EQ(n, 54);
     EXPECT_EQ(hex(b, n), hex(want.data(), static_cast<int>(want.size())));
     EXPECT_EQ(hex(b, 6), "300000000009");
@@ -351,7 +351,7 @@ TEST(Proto, HandWrittenPacketsFollowTheDocumentedLayout) {
     pl.push_back(1);
     auto want = packet(0x0200, pl);
     uint8_t b[128];
-    int n = proto_encode_command(&c, b, sizeof b);
+    int n = cpm_encode_command(&c, b, sizeof b);
     EXPECT_EQ(hex(b, n), hex(want.data(), static_cast<int>(want.size())));
   }
   // CMD-FAIL: seq u32, cmd u16, tick u64, code u16, reason (u8 length + bytes).
@@ -364,7 +364,7 @@ TEST(Proto, HandWrittenPacketsFollowTheDocumentedLayout) {
     a.code = ERR_JOINT_LIMIT;
     std::strcpy(a.reason, "no");
     uint8_t b[256];
-    int n = proto_encode_ack(&a, b, sizeof b);
+    int n = cpm_encode_ack(&a, b, sizeof b);
     std::vector<uint8_t> pl = {0x04, 0x03, 0x02, 0x01, 9, 0, 5, 0, 0, 0, 0, 0, 0, 0, 3, 0, 2, 'n', 'o'};
     auto want = packet(0xF002, pl);
     EXPECT_EQ(hex(b, n), hex(want.data(), static_cast<int>(want.size())));
@@ -380,7 +380,7 @@ TEST(Proto, HandWrittenPacketsFollowTheDocumentedLayout) {
     a.data[0] = 1.5;
     a.data[1] = -2.0;
     uint8_t b[256];
-    int n = proto_encode_ack(&a, b, sizeof b);
+    int n = cpm_encode_ack(&a, b, sizeof b);
     std::vector<uint8_t> pl = {7, 0, 0, 0, 4, 0, 1, 0, 0, 0, 0, 0, 0, 0, 2};
     f64(pl, 1.5);
     f64(pl, -2.0);
@@ -445,10 +445,10 @@ TEST(Proto, DecoderRefusesMalformedPackets) {
   uint8_t ok[64];
   command ptp{};
   ptp.kind = CMD_PTP;
-  int n = proto_encode_command(&ptp, ok, sizeof ok);
+  int n = cpm_encode_command(&ptp, ok, sizeof ok);
   ASSERT_EQ(n, 54);
   auto dec = [&](const std::vector<uint8_t> &p) {
-    cmd_error rc = proto_decode_command(p.data(), p.size(), &c, why, sizeof why);
+    cmd_error rc = cpm_decode_command(p.data(), p.size(), &c, why, sizeof why);
     if (rc != ERR_NONE) {
       EXPECT_EQ(c.kind, CMD_NONE);
     }
@@ -484,29 +484,29 @@ TEST(Proto, DecoderRefusesMalformedPackets) {
   command u{};
   u.kind = CMD_UNLOCK;
   uint8_t b[256];
-  n = proto_encode_command(&u, b, sizeof b);
+  n = cpm_encode_command(&u, b, sizeof b);
   b[6 + 2] = 2;
-  EXPECT_EQ(proto_decode_command(b, static_cast<size_t>(n), &c, why, sizeof why), ERR_OUT_OF_RANGE);
+  EXPECT_EQ(cpm_decode_command(b, static_cast<size_t>(n), &c, why, sizeof why), ERR_OUT_OF_RANGE);
   command cv{};
   cv.kind = CMD_CVEL;
-  n = proto_encode_command(&cv, b, sizeof b);
+  n = cpm_encode_command(&cv, b, sizeof b);
   b[n - 1] = 7;  // frame
-  EXPECT_EQ(proto_decode_command(b, static_cast<size_t>(n), &c, why, sizeof why), ERR_OUT_OF_RANGE);
+  EXPECT_EQ(cpm_decode_command(b, static_cast<size_t>(n), &c, why, sizeof why), ERR_OUT_OF_RANGE);
   // INIT_CFG: all-NaN keeps; a half-NaN field is not finite.
   command ic{};
   ic.kind = CMD_INIT;
   for (double &x : ic.u.config.tcp) x = NAN;
   ic.u.config.tool_mass = 1.0;
   for (double &x : ic.u.config.tool_com) x = NAN;
-  n = proto_encode_command(&ic, b, sizeof b);
+  n = cpm_encode_command(&ic, b, sizeof b);
   ASSERT_GT(n, 0);
-  ASSERT_EQ(proto_decode_command(b, static_cast<size_t>(n), &c, why, sizeof why), ERR_NONE) << why;
+  ASSERT_EQ(cpm_decode_command(b, static_cast<size_t>(n), &c, why, sizeof why), ERR_NONE) << why;
   EXPECT_EQ(c.instance, 1);
   EXPECT_TRUE(std::isnan(c.u.config.tcp[0]));
   EXPECT_EQ(c.u.config.tool_mass, 1.0);
   ic.u.config.tool_com[0] = 0.01;
-  n = proto_encode_command(&ic, b, sizeof b);
-  EXPECT_EQ(proto_decode_command(b, static_cast<size_t>(n), &c, why, sizeof why), ERR_NOT_FINITE);
+  n = cpm_encode_command(&ic, b, sizeof b);
+  EXPECT_EQ(cpm_decode_command(b, static_cast<size_t>(n), &c, why, sizeof why), ERR_NOT_FINITE);
 }
 
 }  // namespace

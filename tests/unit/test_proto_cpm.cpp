@@ -14,7 +14,7 @@
 extern "C" {
 #include "comm/cpm.h"
 #include "comm/cpm_packet.h"
-#include "comm/proto.h"
+#include "comm/cpm_wire.h"
 #include "core/config.h"
 #include "core/scenario.h"
 #include "core/runtime.h"
@@ -47,7 +47,7 @@ struct Target {
 
   std::vector<uint8_t> pkt(const command &c) {
     std::vector<uint8_t> b(PROTO_PACKET_MAX);
-    int n = proto_encode_command(&c, b.data(), b.size());
+    int n = cpm_encode_command(&c, b.data(), b.size());
     EXPECT_GT(n, 0);
     b.resize(static_cast<size_t>(n));
     return b;

@@ -2,8 +2,11 @@
  * proto.h - the modicas command protocol's codec (thesis 4.2.1, Fig. 4.3):
  * packets, the Meta Data List (MDL, Fig. 4.2), and the encoders and
  * decoders of both sides. Pure C: no DDS, no allocation, no globals that
- * change; shared by the firmware (firmware/comm), the host library
- * (host_tools/lib), the tests and the fuzz harness.
+ * change. Part of libmodicas_proto (proto/), the protocol's leaf library:
+ * it includes only the C library and proto/ itself, and is shared by the
+ * firmware (whose CPM translates the wire structs of proto_wire.h to its
+ * own types: firmware/comm/cpm_wire.h), the host library (host_tools/lib),
+ * the tests and the fuzz harness.
  *
  * The table of every command instance, acknowledgement and telemetry packet
  * is proto/commands.def; docs/protocol.md explains it with examples.
@@ -41,8 +44,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "core/command.h"
-#include "core/telemetry.h"
+#include "proto_wire.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -72,12 +74,12 @@ typedef enum { PS_U8 = 1, PS_U32, PS_U64, PS_F64, PS_ENUM, PS_STR } proto_store;
 
 #define PROTO_FL_KEEP 0x01u        /* F64: all NaN means "keep" */
 
-/* What the compiled table describes: one record holds any packet. */
+/* What the compiled table describes: one record holds any packet (the
+ * members commands.def names: cmd.*, ack.*, tel.*). */
 typedef struct {
-    command cmd;
-    double rpy[3];                 /* LIN_RPY: converted to cmd.u.lin.R */
-    ack ack;
-    telemetry_sample tel;
+    proto_command cmd;
+    proto_ack ack;
+    proto_telemetry tel;
 } proto_record;
 
 typedef struct {
@@ -97,7 +99,7 @@ typedef struct {
     uint16_t id;
     const char *tag;
     uint8_t cls;                   /* proto_class */
-    int kind;                      /* cmd_kind / ack_kind / task loop */
+    int kind;                      /* proto_cmd_kind / proto_ack_kind / task loop */
     uint16_t instance;             /* commands */
     const char *reply;             /* GET: type definition of the CMD-DONE data */
     const char *doc;
@@ -111,10 +113,10 @@ int proto_entry_count(void);
 const proto_entry *proto_entry_at(int i);
 const proto_entry *proto_find_id(uint16_t id);
 const proto_entry *proto_find_tag(const char *tag);
-/* The instance of a decoded command (kind + instance, PTP by has_profile,
- * INIT by whether any configuration is given). NULL if there is none. */
-const proto_entry *proto_entry_of_command(const command *c);
-const proto_entry *proto_entry_of_ack(ack_kind k);
+/* The instance of a command (kind + instance, PTP by has_profile, INIT by
+ * whether any configuration is given). NULL if there is none. */
+const proto_entry *proto_entry_of_command(const proto_command *c);
+const proto_entry *proto_entry_of_ack(int ack_kind);
 /* Bytes of a fixed-size entry's payload (commands); -1 if variable. */
 int proto_payload_size(const proto_entry *e);
 
@@ -122,7 +124,6 @@ int proto_payload_size(const proto_entry *e);
 int proto_typedef_string(const proto_entry *e, char *buf, size_t cap);
 
 const char *proto_class_name(int cls);
-const char *proto_ack_name(int kind);        /* "CMD-DONE", ... */
 const char *proto_wire_name(int wire);       /* "u8", ..., "str" (proto_wire); "?" */
 
 /* ---- packets ---------------------------------------------------------------- */
@@ -130,37 +131,40 @@ const char *proto_wire_name(int wire);       /* "u8", ..., "str" (proto_wire); "
 /* Reads the 48-bit header. 0, or -1 if len < PROTO_HEADER_SIZE. */
 int proto_header(const uint8_t *buf, size_t len, uint32_t *size, uint16_t *id);
 
-/* The target's decoder: a packet from the network into a command (kind,
+/* The target's decoder: a packet from the network into a wire command (kind,
  * instance, arguments; seq, host and wait are the transport's). Checks, in
  * this order, each with its own code (why: for a person):
- *   shorter than the header                        ERR_TRUNCATED
- *   longer than PROTO_PACKET_MAX                   ERR_OVERSIZED
- *   size field != bytes after the header           ERR_SIZE_MISMATCH
- *   ID not in the table / not a command            ERR_UNKNOWN_ID
- *   payload shorter / longer than its type         ERR_TRUNCATED / ERR_OVERSIZED
- *   a NaN or Inf (outside an all-NaN KEEP field)   ERR_NOT_FINITE
- *   an integer outside its range                   ERR_OUT_OF_RANGE
- * Plausibility (limits, workspace, state) is the CPM's. cmd is zeroed
- * first and left zeroed (kind CMD_NONE) on error. */
-cmd_error proto_decode_command(const uint8_t *buf, size_t len, command *cmd, char *why,
-                               size_t whylen);
+ *   shorter than the header                        PROTO_ERR_TRUNCATED
+ *   longer than PROTO_PACKET_MAX                   PROTO_ERR_OVERSIZED
+ *   size field != bytes after the header           PROTO_ERR_SIZE_MISMATCH
+ *   ID not in the table / not a command            PROTO_ERR_UNKNOWN_ID
+ *   payload shorter / longer than its type         PROTO_ERR_TRUNCATED / _OVERSIZED
+ *   a NaN or Inf (outside an all-NaN KEEP field)   PROTO_ERR_NOT_FINITE
+ *   an integer outside its range                   PROTO_ERR_OUT_OF_RANGE
+ * What an instance implies is filled in: INIT/START keep fields NaN,
+ * PTP_QVA has_profile 3, GET/SET var; LIN_RPY keeps its rpy (the CPM turns
+ * it into a rotation matrix). Plausibility (limits, workspace, state) is
+ * the CPM's. cmd is zeroed first and left zeroed (kind PROTO_CMD_NONE) on
+ * error. Returns a proto_error. */
+int proto_decode_command(const uint8_t *buf, size_t len, proto_command *cmd, char *why,
+                         size_t whylen);
 
 /* Compiled encoders: the target's acks and telemetry, and commands (tests,
  * golden vectors). Return the packet length, or -1 (no entry, cap short,
  * a value that does not fit its wire type). */
-int proto_encode_command(const command *c, uint8_t *buf, size_t cap);
-int proto_encode_ack(const ack *a, uint8_t *buf, size_t cap);
-int proto_encode_telemetry(int loop, const telemetry_sample *s, uint8_t *buf, size_t cap);
-/* Compiled decoders of the target's packets (tests, fuzzing). 0 or -1. */
-int proto_decode_ack(const uint8_t *buf, size_t len, ack *a);
-int proto_decode_telemetry(const uint8_t *buf, size_t len, int *loop, telemetry_sample *s);
+int proto_encode_command(const proto_command *c, uint8_t *buf, size_t cap);
+int proto_encode_ack(const proto_ack *a, uint8_t *buf, size_t cap);
+int proto_encode_telemetry(int loop, const proto_telemetry *s, uint8_t *buf, size_t cap);
+/* Compiled decoders of the target's packets (hosts, tests, fuzzing). 0 or -1. */
+int proto_decode_ack(const uint8_t *buf, size_t len, proto_ack *a);
+int proto_decode_telemetry(const uint8_t *buf, size_t len, int *loop, proto_telemetry *s);
 
 /* Any entry's record <-> packet (golden vectors, docs, tests). decode: the
  * entry is found by the ID; commands get the value checks of
  * proto_decode_command (without its implied fix-ups), the others only
  * the structural ones. */
 int proto_encode_record(const proto_entry *e, const proto_record *r, uint8_t *buf, size_t cap);
-cmd_error proto_decode_record(const uint8_t *buf, size_t len, const proto_entry **e,
+int proto_decode_record(const uint8_t *buf, size_t len, const proto_entry **e,
                               proto_record *r, char *why, size_t whylen);
 /* Deterministic example values for an entry (docs/protocol.md, golden
  * vectors): element j of field k is (k + 1) + (j + 1) / 8 for F64, an
@@ -223,10 +227,11 @@ const double *proto_values_get(const proto_layout *L, const proto_values *vals,
                                const char *name, int *n);
 
 /* The compiled table's view of a command as named values (host: `modicas
- * run` parses scenario syntax into a command, then encodes it by the MDL).
+ * run` parses scenario syntax into a proto_command (proto_text.h), then
+ * encodes it by the MDL).
  * storage holds the numbers; out gets up to PROTO_MAX_FIELDS entries.
  * Returns the number of values, or -1 if the command has no entry. */
-int proto_command_named(const command *c, const proto_entry **entry, proto_named *out,
+int proto_command_named(const proto_command *c, const proto_entry **entry, proto_named *out,
                         double *storage, int storage_n);
 
 #ifdef __cplusplus

@@ -1,7 +1,7 @@
 /*
  * dds_security.c - see dds_security.h; docs/security.md.
  */
-#include "comm/dds_security.h"
+#include "dds_security.h"
 
 #include <stdio.h>
 #include <stdlib.h>

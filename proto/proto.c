@@ -6,7 +6,7 @@
  * The decoders read only inside [buf, buf + len) and check every length
  * before reading (fuzzed by tests/fuzz/fuzz_proto.c).
  */
-#include "comm/proto.h"
+#include "proto.h"
 
 #include <math.h>
 #include <stdarg.h>
@@ -14,11 +14,9 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "kin/kin_quat.h"
-
-_Static_assert(sizeof(cmd_kind) == sizeof(unsigned), "enums are stored as unsigned");
-_Static_assert(sizeof(cmd_error) == sizeof(unsigned), "enums are stored as unsigned");
-_Static_assert(sizeof(((ack *)0)->reason) > 95, "ack reason holds the S(reason, 95) field");
+_Static_assert(sizeof(((proto_ack *)0)->cmd) == sizeof(unsigned), "ENUM fields are stored as unsigned");
+_Static_assert(sizeof(((proto_ack *)0)->code) == sizeof(unsigned), "ENUM fields are stored as unsigned");
+_Static_assert(sizeof(((proto_ack *)0)->reason) > 95, "ack reason holds the S(reason, 95) field");
 
 /* ---- the table ---------------------------------------------------------------- */
 
@@ -105,35 +103,35 @@ static int any_finite(const double *x, int n)
     return 0;
 }
 
-const proto_entry *proto_entry_of_command(const command *c)
+const proto_entry *proto_entry_of_command(const proto_command *c)
 {
     if (!c)
         return NULL;
     switch (c->kind) {
-    case CMD_PTP:
-        return find_cmd(CMD_PTP, c->u.ptp.has_profile ? 1 : 0);
-    case CMD_LIN:
-        return find_cmd(CMD_LIN, c->instance == 1 ? 1 : 0);
-    case CMD_GET:
-        return find_cmd(CMD_GET, c->u.get.var);
-    case CMD_SET:
-        return find_cmd(CMD_SET, c->u.set.var);
-    case CMD_INIT: {
+    case PROTO_CMD_PTP:
+        return find_cmd(PROTO_CMD_PTP, c->u.ptp.has_profile ? 1 : 0);
+    case PROTO_CMD_LIN:
+        return find_cmd(PROTO_CMD_LIN, c->instance == 1 ? 1 : 0);
+    case PROTO_CMD_GET:
+        return find_cmd(PROTO_CMD_GET, c->u.get.var);
+    case PROTO_CMD_SET:
+        return find_cmd(PROTO_CMD_SET, c->u.set.var);
+    case PROTO_CMD_INIT: {
         int cfg = c->u.config.loops != 0 || any_finite(c->u.config.tcp, 6) ||
                   isfinite(c->u.config.tool_mass) || any_finite(c->u.config.tool_com, 3);
-        return find_cmd(CMD_INIT, cfg ? 1 : 0);
+        return find_cmd(PROTO_CMD_INIT, cfg ? 1 : 0);
     }
-    case CMD_START:
-        return find_cmd(CMD_START, c->instance == CMD_INST_START_CFG ? CMD_INST_START_CFG : 0);
+    case PROTO_CMD_START:
+        return find_cmd(PROTO_CMD_START, c->instance == PROTO_INST_START_CFG ? PROTO_INST_START_CFG : 0);
     default:
         return find_cmd(c->kind, 0);
     }
 }
 
-const proto_entry *proto_entry_of_ack(ack_kind k)
+const proto_entry *proto_entry_of_ack(int k)
 {
     for (int i = 0; i < NENTRIES; i++)
-        if (table[i].cls == PC_ACK && table[i].kind == (int)k)
+        if (table[i].cls == PC_ACK && table[i].kind == k)
             return &table[i];
     return NULL;
 }
@@ -230,17 +228,6 @@ const char *proto_class_name(int cls)
     case PC_COMMAND: return "command";
     case PC_ACK: return "ack";
     case PC_TELEMETRY: return "telemetry";
-    default: return "?";
-    }
-}
-
-const char *proto_ack_name(int kind)
-{
-    switch (kind) {
-    case ACK_CMD_DONE: return "CMD-DONE";
-    case ACK_CMD_FAIL: return "CMD-FAIL";
-    case ACK_TSK_DONE: return "TSK-DONE";
-    case ACK_INIT_DONE: return "INIT-DONE";
     default: return "?";
     }
 }
@@ -381,7 +368,7 @@ static int rec_encode(const proto_entry *e, const proto_record *r, uint8_t *buf,
 
 /* Decodes the payload p[0..n) of entry e into r. checks: command-side value
  * checks (finite, ranges). */
-static cmd_error rec_decode(const proto_entry *e, const uint8_t *p, size_t n, proto_record *r,
+static int rec_decode(const proto_entry *e, const uint8_t *p, size_t n, proto_record *r,
                             int checks, char *why, size_t whylen)
 {
     size_t pos = 0;
@@ -392,17 +379,17 @@ static cmd_error rec_decode(const proto_entry *e, const uint8_t *p, size_t n, pr
         if (f->wire == PW_STR) {
             if (pos + 1 > n) {
                 set_why(why, whylen, "%s: truncated in field '%s'", e->tag, f->name);
-                return ERR_TRUNCATED;
+                return PROTO_ERR_TRUNCATED;
             }
             size_t len = p[pos++];
             if (len > f->n) {
                 set_why(why, whylen, "%s: string '%s' longer than %u", e->tag, f->name,
                         (unsigned)f->n);
-                return ERR_OUT_OF_RANGE;
+                return PROTO_ERR_OUT_OF_RANGE;
             }
             if (pos + len > n) {
                 set_why(why, whylen, "%s: truncated in field '%s'", e->tag, f->name);
-                return ERR_TRUNCATED;
+                return PROTO_ERR_TRUNCATED;
             }
             memcpy(base, p + pos, len);
             base[len] = '\0';
@@ -413,20 +400,20 @@ static cmd_error rec_decode(const proto_entry *e, const uint8_t *p, size_t n, pr
         if (f->var) {
             if (pos + 1 > n) {
                 set_why(why, whylen, "%s: truncated in field '%s'", e->tag, f->name);
-                return ERR_TRUNCATED;
+                return PROTO_ERR_TRUNCATED;
             }
             count = p[pos++];
             if (count > f->n) {
                 set_why(why, whylen, "%s: field '%s' has %d elements, at most %u", e->tag,
                         f->name, count, (unsigned)f->n);
-                return ERR_OUT_OF_RANGE;
+                return PROTO_ERR_OUT_OF_RANGE;
             }
             rb[f->count_off] = (uint8_t)count;
         }
         size_t ws = wire_size(f->wire);
         if (pos + ws * (size_t)count > n) {
             set_why(why, whylen, "%s: truncated in field '%s'", e->tag, f->name);
-            return ERR_TRUNCATED;
+            return PROTO_ERR_TRUNCATED;
         }
         /* KEEP fields: all NaN is "keep"; otherwise all must be finite. */
         int all_nan = 1;
@@ -439,12 +426,12 @@ static cmd_error rec_decode(const proto_entry *e, const uint8_t *p, size_t n, pr
             if (checks) {
                 if (f->wire == PW_F64 && !isfinite(d) && !((f->flags & PROTO_FL_KEEP) && all_nan)) {
                     set_why(why, whylen, "%s: '%s'[%d] is not finite", e->tag, f->name, i);
-                    return ERR_NOT_FINITE;
+                    return PROTO_ERR_NOT_FINITE;
                 }
                 if (f->wire != PW_F64 && (d < f->lo || d > f->hi)) {
                     set_why(why, whylen, "%s: '%s'[%d] = %.0f outside [%.0f, %.0f]", e->tag,
                             f->name, i, d, f->lo, f->hi);
-                    return ERR_OUT_OF_RANGE;
+                    return PROTO_ERR_OUT_OF_RANGE;
                 }
             }
             store_elem(f, base, i, d, u);
@@ -453,13 +440,13 @@ static cmd_error rec_decode(const proto_entry *e, const uint8_t *p, size_t n, pr
     }
     if (pos != n) {
         set_why(why, whylen, "%s: %zu bytes beyond its type definition", e->tag, n - pos);
-        return ERR_OVERSIZED;
+        return PROTO_ERR_OVERSIZED;
     }
-    return ERR_NONE;
+    return PROTO_ERR_NONE;
 }
 
 /* Checks the frame (header, size field, id) and finds the entry. */
-static cmd_error frame(const uint8_t *buf, size_t len, const proto_entry **e, char *why,
+static int frame(const uint8_t *buf, size_t len, const proto_entry **e, char *why,
                        size_t whylen)
 {
     uint32_t size;
@@ -467,28 +454,28 @@ static cmd_error frame(const uint8_t *buf, size_t len, const proto_entry **e, ch
     if (!buf || len < PROTO_HEADER_SIZE) {
         set_why(why, whylen, "packet of %zu bytes is shorter than the %d-byte header", len,
                 PROTO_HEADER_SIZE);
-        return ERR_TRUNCATED;
+        return PROTO_ERR_TRUNCATED;
     }
     if (len > PROTO_PACKET_MAX) {
         set_why(why, whylen, "packet of %zu bytes is longer than the largest (%d)", len,
                 PROTO_PACKET_MAX);
-        return ERR_OVERSIZED;
+        return PROTO_ERR_OVERSIZED;
     }
     proto_header(buf, len, &size, &id);
     if (size != len - PROTO_HEADER_SIZE) {
         set_why(why, whylen, "size field says %u bytes, %zu follow the header", size,
                 len - PROTO_HEADER_SIZE);
-        return ERR_SIZE_MISMATCH;
+        return PROTO_ERR_SIZE_MISMATCH;
     }
     *e = proto_find_id(id);
     if (!*e) {
         set_why(why, whylen, "unknown ID 0x%04x", id);
-        return ERR_UNKNOWN_ID;
+        return PROTO_ERR_UNKNOWN_ID;
     }
-    return ERR_NONE;
+    return PROTO_ERR_NONE;
 }
 
-static void keep_config(command *c)
+static void keep_config(proto_command *c)
 {
     for (int i = 0; i < 6; i++)
         c->u.config.tcp[i] = NAN;
@@ -497,65 +484,58 @@ static void keep_config(command *c)
         c->u.config.tool_com[i] = NAN;
 }
 
-cmd_error proto_decode_command(const uint8_t *buf, size_t len, command *cmd, char *why,
-                               size_t whylen)
+int proto_decode_command(const uint8_t *buf, size_t len, proto_command *cmd, char *why,
+                         size_t whylen)
 {
     if (!cmd)
-        return ERR_BAD_ARGUMENT;
+        return PROTO_ERR_BAD_ARGUMENT;
     memset(cmd, 0, sizeof(*cmd));
     if (why && whylen)
         why[0] = '\0';
     const proto_entry *e = NULL;
-    cmd_error rc = frame(buf, len, &e, why, whylen);
-    if (rc != ERR_NONE)
+    int rc = frame(buf, len, &e, why, whylen);
+    if (rc != PROTO_ERR_NONE)
         return rc;
     if (e->cls != PC_COMMAND) {
         set_why(why, whylen, "ID 0x%04x (%s) is not a command", e->id, e->tag);
-        return ERR_UNKNOWN_ID;
+        return PROTO_ERR_UNKNOWN_ID;
     }
     size_t n = len - PROTO_HEADER_SIZE;
     int want = proto_payload_size(e);
     if (want < 0 || n < (size_t)want) {
         set_why(why, whylen, "%s: payload of %zu bytes, its type needs %d", e->tag, n, want);
-        return ERR_TRUNCATED;
+        return PROTO_ERR_TRUNCATED;
     }
     if (n > (size_t)want) {
         set_why(why, whylen, "%s: payload of %zu bytes, its type has %d", e->tag, n, want);
-        return ERR_OVERSIZED;
+        return PROTO_ERR_OVERSIZED;
     }
     static const proto_record zero;
     proto_record r = zero;
-    r.cmd.kind = (cmd_kind)e->kind;
+    r.cmd.kind = (uint16_t)e->kind;
     r.cmd.instance = e->instance;
-    if (e->kind == CMD_INIT || e->kind == CMD_START)
+    if (e->kind == PROTO_CMD_INIT || e->kind == PROTO_CMD_START)
         keep_config(&r.cmd);
     rc = rec_decode(e, buf + PROTO_HEADER_SIZE, n, &r, 1, why, whylen);
-    if (rc != ERR_NONE)
+    if (rc != PROTO_ERR_NONE)
         return rc;
     /* What the type definition implies beyond its fields (the handlers'
      * half of an instance, see commands.def). */
     switch (e->kind) {
-    case CMD_PTP:
+    case PROTO_CMD_PTP:
         r.cmd.u.ptp.has_profile = e->instance == 1 ? 3 : 0;
         break;
-    case CMD_LIN:
-        if (e->instance == 1) {
-            kin_mat3 R;
-            kin_rpy_to_rot(r.rpy[0], r.rpy[1], r.rpy[2], &R);
-            memcpy(r.cmd.u.lin.R, R.m, sizeof(r.cmd.u.lin.R));
-        }
-        break;
-    case CMD_GET:
+    case PROTO_CMD_GET:
         r.cmd.u.get.var = (uint8_t)e->instance;
         break;
-    case CMD_SET:
+    case PROTO_CMD_SET:
         r.cmd.u.set.var = (uint8_t)e->instance;
         break;
     default:
         break;
     }
     *cmd = r.cmd;
-    return ERR_NONE;
+    return PROTO_ERR_NONE;
 }
 
 int proto_encode_record(const proto_entry *e, const proto_record *r, uint8_t *buf, size_t cap)
@@ -565,26 +545,26 @@ int proto_encode_record(const proto_entry *e, const proto_record *r, uint8_t *bu
     return rec_encode(e, r, buf, cap);
 }
 
-cmd_error proto_decode_record(const uint8_t *buf, size_t len, const proto_entry **e,
+int proto_decode_record(const uint8_t *buf, size_t len, const proto_entry **e,
                               proto_record *r, char *why, size_t whylen)
 {
     static const proto_record zero;
     if (!e || !r)
-        return ERR_BAD_ARGUMENT;
+        return PROTO_ERR_BAD_ARGUMENT;
     *r = zero;
     *e = NULL;
     const proto_entry *x = NULL;
-    cmd_error rc = frame(buf, len, &x, why, whylen);
-    if (rc != ERR_NONE)
+    int rc = frame(buf, len, &x, why, whylen);
+    if (rc != PROTO_ERR_NONE)
         return rc;
     rc = rec_decode(x, buf + PROTO_HEADER_SIZE, len - PROTO_HEADER_SIZE, r, x->cls == PC_COMMAND,
                     why, whylen);
-    if (rc != ERR_NONE) {
+    if (rc != PROTO_ERR_NONE) {
         *r = zero;
         return rc;
     }
     *e = x;
-    return ERR_NONE;
+    return PROTO_ERR_NONE;
 }
 
 void proto_example(const proto_entry *e, proto_record *r)
@@ -623,31 +603,25 @@ void proto_example(const proto_entry *e, proto_record *r)
     }
 }
 
-/* The record of a command for its entry e: the command, and for LIN's
- * roll-pitch-yaw instance the angles of its rotation matrix. */
-static void command_record(const proto_entry *e, const command *c, proto_record *r)
+/* The record of a command. */
+static void command_record(const proto_command *c, proto_record *r)
 {
     static const proto_record zero;
     *r = zero;
     r->cmd = *c;
-    if (e->kind == CMD_LIN && e->instance == 1) {
-        kin_mat3 R;
-        memcpy(R.m, c->u.lin.R, sizeof(R.m));
-        kin_rot_to_rpy(&R, &r->rpy[0], &r->rpy[1], &r->rpy[2]);
-    }
 }
 
-int proto_encode_command(const command *c, uint8_t *buf, size_t cap)
+int proto_encode_command(const proto_command *c, uint8_t *buf, size_t cap)
 {
     const proto_entry *e = proto_entry_of_command(c);
     if (!e)
         return -1;
     proto_record r;
-    command_record(e, c, &r);
+    command_record(c, &r);
     return rec_encode(e, &r, buf, cap);
 }
 
-int proto_encode_ack(const ack *a, uint8_t *buf, size_t cap)
+int proto_encode_ack(const proto_ack *a, uint8_t *buf, size_t cap)
 {
     if (!a)
         return -1;
@@ -657,13 +631,13 @@ int proto_encode_ack(const ack *a, uint8_t *buf, size_t cap)
     static const proto_record zero;
     proto_record r = zero;
     r.ack = *a;
-    if (r.ack.ndata > ACK_MAX_DATA)
+    if (r.ack.ndata > PROTO_ACK_MAX_DATA)
         return -1;
     r.ack.reason[sizeof(r.ack.reason) - 1] = '\0';
     return rec_encode(e, &r, buf, cap);
 }
 
-int proto_encode_telemetry(int loop, const telemetry_sample *s, uint8_t *buf, size_t cap)
+int proto_encode_telemetry(int loop, const proto_telemetry *s, uint8_t *buf, size_t cap)
 {
     if (!s)
         return -1;
@@ -684,17 +658,17 @@ int proto_encode_telemetry(int loop, const telemetry_sample *s, uint8_t *buf, si
 static int decode_reply(const uint8_t *buf, size_t len, int cls, const proto_entry **e,
                         proto_record *r)
 {
-    if (frame(buf, len, e, NULL, 0) != ERR_NONE || (*e)->cls != cls)
+    if (frame(buf, len, e, NULL, 0) != PROTO_ERR_NONE || (*e)->cls != cls)
         return -1;
     static const proto_record zero;
     *r = zero;
     if (rec_decode(*e, buf + PROTO_HEADER_SIZE, len - PROTO_HEADER_SIZE, r, 0, NULL, 0) !=
-        ERR_NONE)
+        PROTO_ERR_NONE)
         return -1;
     return 0;
 }
 
-int proto_decode_ack(const uint8_t *buf, size_t len, ack *a)
+int proto_decode_ack(const uint8_t *buf, size_t len, proto_ack *a)
 {
     if (!a)
         return -1;
@@ -703,12 +677,12 @@ int proto_decode_ack(const uint8_t *buf, size_t len, ack *a)
     proto_record r;
     if (decode_reply(buf, len, PC_ACK, &e, &r) != 0)
         return -1;
-    r.ack.kind = (ack_kind)e->kind;
+    r.ack.kind = (uint16_t)e->kind;
     *a = r.ack;
     return 0;
 }
 
-int proto_decode_telemetry(const uint8_t *buf, size_t len, int *loop, telemetry_sample *s)
+int proto_decode_telemetry(const uint8_t *buf, size_t len, int *loop, proto_telemetry *s)
 {
     if (!s || !loop)
         return -1;
@@ -722,7 +696,7 @@ int proto_decode_telemetry(const uint8_t *buf, size_t len, int *loop, telemetry_
     return 0;
 }
 
-int proto_command_named(const command *c, const proto_entry **entry, proto_named *out,
+int proto_command_named(const proto_command *c, const proto_entry **entry, proto_named *out,
                         double *storage, int storage_n)
 {
     const proto_entry *e = proto_entry_of_command(c);
@@ -731,7 +705,7 @@ int proto_command_named(const command *c, const proto_entry **entry, proto_named
     if (!e || !out || !storage)
         return -1;
     proto_record r;
-    command_record(e, c, &r);
+    command_record(c, &r);
     int used = 0;
     const unsigned char *rb = (const unsigned char *)&r;
     for (int k = 0; k < e->nfields && k < PROTO_MAX_FIELDS; k++) {
