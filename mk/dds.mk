@@ -90,14 +90,23 @@ CLI_SRC := $(wildcard host_tools/modicas/*.cpp)
 CLI_OBJ := $(CLI_SRC:%.cpp=$(OBJ)/%.o)
 $(CLI_OBJ): CPPFLAGS := $(HOST_CPPFLAGS)
 $(CLI_OBJ): | $(HOSTINC)/kin
-# TEMPORARY: calibrate-tool still uses the firmware's configuration loader and
-# HPL-FTS's tool calibration (see docs/architecture.md).
-CALTOOL_OBJ := $(OBJ)/host_tools/modicas/calibrate_tool.o $(OBJ)/host_tools/modicas/main.o
+# The one exception (docs/architecture.md, "Dependencies"): calibrate-tool's
+# estimator and configuration loader are still the firmware's
+# (fts/tool_calib, fts/fts_tool, core/config); only this file sees firmware/,
+# and the CLI links only those objects (CALTOOL_FW) beside libmodicas.
+CALTOOL_OBJ := $(OBJ)/host_tools/modicas/calibrate_tool.o
 $(CALTOOL_OBJ): CPPFLAGS := $(HOST_CPPFLAGS) -Ifirmware
+CALTOOL_FW  := $(addprefix $(OBJ)/firmware/,fts/tool_calib.o fts/fts_tool.o core/config.o \
+                 core/numlist.o core/runtime_params.o control/ctl_params.o)
 
-$(BIN)/modicas: $(CLI_OBJ) $(MODLIB_SO) $(KIN_LIB)
+$(BIN)/modicas: $(CLI_OBJ) $(MODLIB_SO) $(KIN_LIB) $(CALTOOL_FW)
 	@mkdir -p $(@D)
-	$(CXX) $(CXXFLAGS) -o $@ $(CLI_OBJ) $(HOST_LINK) $(FW_LIB) $(KIN_LIB) -linih
+	$(CXX) $(CXXFLAGS) -o $@ $(CLI_OBJ) $(CALTOOL_FW) $(HOST_LINK) -linih
+
+# modicas-kin (the top-level Makefile's program) is a host tool too: the kin
+# library only.
+$(KINTOOL_OBJ): CPPFLAGS := $(HOST_CPPFLAGS)
+$(KINTOOL_OBJ): | $(HOSTINC)/kin
 
 # ---- proto_tool ---------------------------------------------------------------------
 $(BIN)/proto_tool: $(OBJ)/proto/proto_tool.o $(PROTO_LIB)

@@ -9,7 +9,8 @@
 #   - tests/libmodicas/pc_client.c, compiled with nothing but
 #     `pkg-config --cflags --libs modicas`, encodes, decodes and tries to
 #     connect (domain 171, its own partition, loopback only);
-#   - the soname and what the client needs (readelf).
+#   - the soname and what the client needs (readelf);
+#   - HOST_CPPFLAGS and PROTO_CPPFLAGS cannot reach a firmware or hal header.
 # The shared library itself is built in mk/dds.mk (MODLIB_SO).
 
 MODLIB_PUBLIC_HDR := host_tools/lib/libmodicas.h proto/proto.h proto/proto_wire.h proto/names.def \
@@ -53,6 +54,13 @@ libmodicas-test: libmodicas
 	@echo "== libmodicas: public headers self-contained, a client built from pkg-config alone =="
 	CC="$(CC)" CXX="$(CXX)" bash scripts/check-public-headers.sh $(MODLIB_INCDIR)
 	CC="$(CC)" bash tests/libmodicas/run.sh $(BUILD)
+	@echo "== the include rules: a wrong-way include is a build error =="
+	@for inc in core/runtime.h control/tcl_rob.h comm/cpm.h hal.h; do \
+	  if echo "#include \"$$inc\"" | $(CXX) $(HOST_CPPFLAGS) -fsyntax-only -x c++ - 2>/dev/null; then \
+	    echo "host_tools (HOST_CPPFLAGS) can include $$inc"; exit 1; fi; \
+	  if echo "#include \"$$inc\"" | $(CC) $(PROTO_CPPFLAGS) -fsyntax-only -x c - 2>/dev/null; then \
+	    echo "proto (PROTO_CPPFLAGS) can include $$inc"; exit 1; fi; \
+	done; echo "host_tools and proto cannot reach firmware/ or hal/ headers"
 
 PROGRAMS   += $(MODLIB_SO)
 all: libmodicas

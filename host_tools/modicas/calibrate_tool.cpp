@@ -11,6 +11,7 @@
 
 extern "C" {
 #include "core/config.h"
+#include "fts/tool_calib.h"
 #include "core/runtime_params.h"
 #include "proto_text.h"
 #include "kin/kin_math.h"
@@ -148,6 +149,8 @@ int bring_up(modicas_client *m, std::string *err) {
 
 }  // namespace
 
+static_assert(kToolNameMax == FTS_TOOL_NAME_LEN - 1, "the tool record's name length");
+
 int calibrate_tool(modicas_client *m, const CalibrateToolOptions &o, CalibrateToolResult *out, std::string *err) {
   modicas_config cfg;
   config_defaults(&cfg);
@@ -267,13 +270,30 @@ int calibrate_tool(modicas_client *m, const CalibrateToolOptions &o, CalibrateTo
     *err = std::string("calibration failed: ") + tool_calib_strerror(run.status);
     return MODICAS_E_TASK;
   }
-  st = tool_calib_run_finish(&run, &out->res);
+  tool_calib_result solved{};
+  st = tool_calib_run_finish(&run, &solved);
   if (st != TOOL_CALIB_OK) {
     *err = std::string("calibration failed: ") + tool_calib_strerror(st);
     return MODICAS_E_TASK;
   }
   out->poses = plan.n_poses;
-  tool_calib_to_tool(&out->res, &plan.ee_T_sensor, "calibrated", &out->tool);
+  fts_tool tool{};
+  tool_calib_to_tool(&solved, &plan.ee_T_sensor, o.name.c_str(), &tool);
+  char quality[512], text[2048];
+  if (tool_calib_format_quality(&solved, out->poses, quality, sizeof quality) != 0 ||
+      fts_tool_format(&tool, quality, text, sizeof text) != 0) {
+    *err = "the tool record does not fit its buffer";
+    return MODICAS_E_USAGE;
+  }
+  out->record = text;
+  out->mass = tool.mass;
+  std::memcpy(out->com, tool.com, sizeof out->com);
+  std::memcpy(out->bias, solved.bias, sizeof out->bias);
+  out->sd_mass = solved.sd_mass;
+  std::memcpy(out->sd_com, solved.sd_com, sizeof out->sd_com);
+  out->rms_force = solved.rms_force;
+  out->rms_torque = solved.rms_torque;
+  out->samples = solved.n;
   // Back home, so that the arm ends where it started.
   rc = send_text(m, pose_text(home, o.vmax_deg_s, o.amax_deg_s2) + " wait", true, o.timeout_s, nullptr, err);
   return rc;

@@ -18,6 +18,12 @@
 //     time, so --clock sim at any pace gives the same settle/collect windows.
 //   - The kinematics and the sensor frame come from the configuration file
 //     the target runs with (--config; the defaults otherwise).
+//   - The result is plain numbers and the tool record's text (docs/fts.md),
+//     so that the CLI's other code needs no firmware header: this file and
+//     calibrate_tool.cpp are the host's one exception to its include rule
+//     (the Heindl estimator and the configuration loader are still the
+//     firmware's, firmware/fts/tool_calib.h and core/config.h; see
+//     docs/architecture.md, "Dependencies").
 // Returns 0 with the result filled, or a libmodicas error code (MODICAS_E_*)
 // with `err`; a calibration that cannot be solved is MODICAS_E_TASK.
 #pragma once
@@ -26,9 +32,11 @@
 #include <vector>
 
 extern "C" {
-#include "fts/tool_calib.h"
 #include "libmodicas.h"
 }
+
+// Longest tool name of a tool record (FTS_TOOL_NAME_LEN - 1).
+constexpr size_t kToolNameMax = 31;
 
 struct CalibrateToolOptions {
   std::string config;            // modicasd's configuration file ("" = defaults)
@@ -39,11 +47,19 @@ struct CalibrateToolOptions {
   double amax_deg_s2 = 40.0;     // [deg/s^2]
   double timeout_s = 600.0;      // the whole procedure, target time not counted
   bool verbose = false;          // progress on stderr
+  std::string name = "tool";     // the tool record's name (1..kToolNameMax characters)
 };
 
 struct CalibrateToolResult {
-  tool_calib_result res{};
-  fts_tool tool{};               // the per-tool record (com in the flange frame)
+  double mass = 0;               // [kg]
+  double com[3] = {0, 0, 0};     // centre of mass, flange frame [m]
+  double bias[6] = {0, 0, 0, 0, 0, 0};   // sensor bias [N, N m], sensor frame
+  double sd_mass = 0;            // 1 sigma [kg]
+  double sd_com[3] = {0, 0, 0};  // 1 sigma [m]
+  double rms_force = 0;          // residual per component [N]
+  double rms_torque = 0;         // [N m]
+  int samples = 0;
+  std::string record;            // the tool file text ([tool] with the quality lines)
   int poses = 0;
   double target_time_s = 0;      // executive time the procedure took
 };

@@ -807,8 +807,8 @@ struct CalibCli {
 };
 
 int do_calibrate_tool(const Global &g, CalibCli &c) {
-  if (c.name.empty() || c.name.size() >= FTS_TOOL_NAME_LEN || c.name.find_first_of(" \t\r\n=;#") != std::string::npos)
-    throw CLI::ValidationError("--name", "a word of 1.." + std::to_string(FTS_TOOL_NAME_LEN - 1) +
+  if (c.name.empty() || c.name.size() > kToolNameMax || c.name.find_first_of(" \t\r\n=;#") != std::string::npos)
+    throw CLI::ValidationError("--name", "a word of 1.." + std::to_string(kToolNameMax) +
                                              " characters without blanks, '=', ';' or '#'");
   Session s;
   int rc = open_session(g, true, s);
@@ -816,27 +816,21 @@ int do_calibrate_tool(const Global &g, CalibCli &c) {
   c.o.verbose = c.o.verbose || !g.json;
   CalibrateToolResult r;
   std::string err;
+  c.o.name = c.name;
   rc = calibrate_tool(s.m, c.o, &r, &err);
   if (rc != MODICAS_OK) {
     report_error(g, rc, "calibrate-tool: " + err);
     return exit_of(rc);
   }
-  std::snprintf(r.tool.name, sizeof r.tool.name, "%s", c.name.c_str());
-  char quality[512], text[2048];
-  if (tool_calib_format_quality(&r.res, r.poses, quality, sizeof quality) != 0 ||
-      fts_tool_format(&r.tool, quality, text, sizeof text) != 0) {
-    report_error(g, MODICAS_E_USAGE, "calibrate-tool: the tool record does not fit its buffer");
-    return kExitUsage;
-  }
   if (!c.out.empty()) {
     std::ofstream f(c.out);
-    if (!(f << text) || !f.flush()) {
+    if (!(f << r.record) || !f.flush()) {
       report_error(g, MODICAS_E_USAGE, "calibrate-tool: cannot write " + c.out);
       return kExitUsage;
     }
   }
   if (c.apply) {
-    std::vector<double> mass{r.tool.mass}, com{r.tool.com[0], r.tool.com[1], r.tool.com[2]};
+    std::vector<double> mass{r.mass}, com{r.com[0], r.com[1], r.com[2]};
     modicas_result res;
     rc = send_on(g, s, "SET_TOOL", {nv("mass", mass), nv("com", com)}, false, res, err);
     if (rc != MODICAS_OK) {
@@ -844,29 +838,29 @@ int do_calibrate_tool(const Global &g, CalibCli &c) {
       return exit_of(rc);
     }
   }
-  const tool_calib_result &q = r.res;
-  std::vector<double> com_mm{r.tool.com[0] * 1e3, r.tool.com[1] * 1e3, r.tool.com[2] * 1e3};
+  const CalibrateToolResult &q = r;
+  std::vector<double> com_mm{r.com[0] * 1e3, r.com[1] * 1e3, r.com[2] * 1e3};
   std::vector<double> bias_f{q.bias[0], q.bias[1], q.bias[2]}, bias_m{q.bias[3], q.bias[4], q.bias[5]};
   std::vector<double> sd_com_mm{q.sd_com[0] * 1e3, q.sd_com[1] * 1e3, q.sd_com[2] * 1e3};
   if (g.json) {
-    json j{{"result", "done"},       {"name", c.name},           {"mass_kg", r.tool.mass},
+    json j{{"result", "done"},       {"name", c.name},           {"mass_kg", r.mass},
            {"com_mm", com_mm},       {"bias_f_n", bias_f},       {"bias_m_nm", bias_m},
            {"sd_mass_kg", q.sd_mass}, {"sd_com_mm", sd_com_mm},  {"rms_force_n", q.rms_force},
-           {"rms_torque_nm", q.rms_torque}, {"samples", q.n},    {"poses", r.poses},
+           {"rms_torque_nm", q.rms_torque}, {"samples", q.samples},    {"poses", r.poses},
            {"target_time_s", r.target_time_s}, {"applied", c.apply}};
     if (!c.out.empty()) j["file"] = c.out;
     std::cout << j.dump() << std::endl;
   } else {
-    std::printf("tool calibration (Heindl): %d poses, %d samples, %.1f s of target time\n", r.poses, q.n,
+    std::printf("tool calibration (Heindl): %d poses, %d samples, %.1f s of target time\n", r.poses, q.samples,
                 r.target_time_s);
-    std::printf("  mass            %9.5f kg     (1 sigma %.2g kg)\n", r.tool.mass, q.sd_mass);
+    std::printf("  mass            %9.5f kg     (1 sigma %.2g kg)\n", r.mass, q.sd_mass);
     std::printf("  centre of mass  %8.3f %8.3f %8.3f mm, flange frame (1 sigma %.2g %.2g %.2g mm)\n", com_mm[0],
                 com_mm[1], com_mm[2], sd_com_mm[0], sd_com_mm[1], sd_com_mm[2]);
     std::printf("  sensor bias     F %7.3f %7.3f %7.3f N   M %7.4f %7.4f %7.4f N m\n", bias_f[0], bias_f[1],
                 bias_f[2], bias_m[0], bias_m[1], bias_m[2]);
     std::printf("  residual (rms)  %.3f N, %.4f N m per component\n", q.rms_force, q.rms_torque);
     if (!c.out.empty()) std::printf("written to %s ([fts] tool_file = %s for later starts)\n", c.out.c_str(), c.out.c_str());
-    if (c.apply) std::printf("applied: SET tool %.5f kg\n", r.tool.mass);
+    if (c.apply) std::printf("applied: SET tool %.5f kg\n", r.mass);
   }
   return kExitDone;
 }
