@@ -25,6 +25,12 @@
  *
  * Every function that can fail returns MODICAS_OK or a negative
  * MODICAS_E_*, with a message in err for a person.
+ *
+ * Published as libmodicas.so.0 (pkg-config `modicas`; docs/protocol.md,
+ * "Linking a host"), with libmodicas_proto inside: this header includes only
+ * proto.h (and through it proto_wire.h, names.def), never a firmware header,
+ * so a firmware refactor is no change of this ABI. Commands, acks and
+ * telemetry are the wire structs of proto_wire.h.
  */
 #ifndef MODICAS_LIBMODICAS_H
 #define MODICAS_LIBMODICAS_H
