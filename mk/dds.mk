@@ -86,22 +86,30 @@ $(MODLIB_SO): $(MODLIB_OBJ) $(DDS_GEN_OBJ) $(PROTO_LIB)
 HOST_LINK = -L$(BUILD)/lib -Wl,-rpath,'$$ORIGIN/../lib' -lmodicas $(KIN_LIB) -lm
 
 # ---- the modicas CLI (C++17, CLI11, nlohmann-json) -----------------------------
-CLI_SRC := $(wildcard host_tools/modicas/*.cpp)
-CLI_OBJ := $(CLI_SRC:%.cpp=$(OBJ)/%.o)
-$(CLI_OBJ): CPPFLAGS := $(HOST_CPPFLAGS)
-$(CLI_OBJ): | $(HOSTINC)/kin
-# The one exception (docs/architecture.md, "Dependencies"): calibrate-tool's
-# estimator and configuration loader are still the firmware's
-# (fts/tool_calib, fts/fts_tool, core/config); only this file sees firmware/,
-# and the CLI links only those objects (CALTOOL_FW) beside libmodicas.
-CALTOOL_OBJ := $(OBJ)/host_tools/modicas/calibrate_tool.o
-$(CALTOOL_OBJ): CPPFLAGS := $(HOST_CPPFLAGS) -Ifirmware
-CALTOOL_FW  := $(addprefix $(OBJ)/firmware/,fts/tool_calib.o fts/fts_tool.o core/config.o \
-                 core/numlist.o core/runtime_params.o control/ctl_params.o)
+# All of it compiles with HOST_CPPFLAGS; calibrate-tool's estimator
+# (tool_calib.c) and its reader of modicasd's ini (target_config.cpp) are
+# host code here. The unit tests use both (with the firmware as the oracle).
+CLI_SRC   := $(wildcard host_tools/modicas/*.cpp)
+CLI_OBJ   := $(CLI_SRC:%.cpp=$(OBJ)/%.o)
+CLI_CSRC  := $(wildcard host_tools/modicas/*.c)
+CLI_COBJ  := $(CLI_CSRC:%.c=$(OBJ)/%.o)
+CLI_CAOBJ := $(CLI_CSRC:%.c=$(ASANOBJ)/%.o) $(ASANOBJ)/host_tools/modicas/target_config.o
+$(CLI_OBJ) $(CLI_COBJ) $(CLI_CAOBJ): CPPFLAGS := $(HOST_CPPFLAGS)
+$(CLI_OBJ) $(CLI_COBJ) $(CLI_CAOBJ): | $(HOSTINC)/kin
 
-$(BIN)/modicas: $(CLI_OBJ) $(MODLIB_SO) $(KIN_LIB) $(CALTOOL_FW)
+$(BIN)/modicas: $(CLI_OBJ) $(CLI_COBJ) $(MODLIB_SO) $(KIN_LIB)
 	@mkdir -p $(@D)
-	$(CXX) $(CXXFLAGS) -o $@ $(CLI_OBJ) $(CALTOOL_FW) $(HOST_LINK) -linih
+	$(CXX) $(CXXFLAGS) -o $@ $(CLI_OBJ) $(CLI_COBJ) $(HOST_LINK) -linih
+
+# The unit tests of tool_calib and target_config (tests/unit/test_fts_calib.cpp,
+# test_host_config.cpp) link those objects and see host_tools/modicas.
+UNIT_HOST_OBJ  := $(CLI_COBJ) $(OBJ)/host_tools/modicas/target_config.o
+UNIT_HOST_AOBJ := $(CLI_CAOBJ)
+$(OBJ)/tests/unit/%.o $(ASANOBJ)/tests/unit/%.o: CPPFLAGS += -Ihost_tools/modicas
+$(BIN)/unit_tests: $(UNIT_HOST_OBJ)
+$(BIN)/unit_tests: UNIT_OBJ += $(UNIT_HOST_OBJ)
+$(BIN)/unit_tests_asan: $(UNIT_HOST_AOBJ)
+$(BIN)/unit_tests_asan: UNIT_AOBJ += $(UNIT_HOST_AOBJ)
 
 # modicas-kin (the top-level Makefile's program) is a host tool too: the kin
 # library only.

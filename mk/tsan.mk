@@ -46,7 +46,7 @@ TSAN_FW_OBJ   := $(FW_SRC:%.c=$(TSANOBJ)/%.o) $(PROTO_SRC:%.c=$(TSANOBJ)/%.o) $(
 TSAN_SIM_OBJ  := $(SIM_SRC:%.c=$(TSANOBJ)/%.o)
 TSAN_KIN_OBJ  := $(KIN_SRC:%.c=$(TSANOBJ)/%.o)
 TSAN_MOD_OBJ  := $(MODLIB_SRC:%.c=$(TSANOBJ)/%.o)
-TSAN_CLI_OBJ  := $(CLI_SRC:%.cpp=$(TSANOBJ)/%.o)
+TSAN_CLI_OBJ  := $(CLI_SRC:%.cpp=$(TSANOBJ)/%.o) $(CLI_CSRC:%.c=$(TSANOBJ)/%.o)
 TSAN_TEST_OBJ := $(TSAN_UNIT_SRC:%.cpp=$(TSANOBJ)/%.o) $(DDST_SRC:%.cpp=$(TSANOBJ)/%.o)
 TSAN_LIBS     := $(TSANOBJ)/lib/libmodicas_fw.a $(TSANOBJ)/lib/libmodicas_sim.a \
                  $(TSANOBJ)/lib/libmodicas_kin.a

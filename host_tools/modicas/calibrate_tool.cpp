@@ -9,12 +9,12 @@
 #include <mutex>
 #include <thread>
 
+#include "target_config.hpp"
+
 extern "C" {
-#include "core/config.h"
-#include "fts/tool_calib.h"
-#include "core/runtime_params.h"
-#include "proto_text.h"
 #include "kin/kin_math.h"
+#include "proto_text.h"
+#include "tool_calib.h"
 }
 
 namespace {
@@ -149,18 +149,17 @@ int bring_up(modicas_client *m, std::string *err) {
 
 }  // namespace
 
-static_assert(kToolNameMax == FTS_TOOL_NAME_LEN - 1, "the tool record's name length");
+static_assert(kToolNameMax == TOOL_CALIB_NAME_LEN - 1, "the tool record's name length");
 
 int calibrate_tool(modicas_client *m, const CalibrateToolOptions &o, CalibrateToolResult *out, std::string *err) {
-  modicas_config cfg;
-  config_defaults(&cfg);
-  char e[512] = "";
-  if (!o.config.empty() && config_load(&cfg, o.config.c_str(), e, sizeof e) != 0) {
-    *err = e;
-    return MODICAS_E_USAGE;
-  }
+  TargetConfig cfg;
+  target_config_defaults(&cfg);
+  if (!o.config.empty() && target_config_load(o.config, &cfg, err) != 0) return MODICAS_E_USAGE;
+  // The kinematics as modicasd builds them (runtime_kin_from_config).
   pa10_kin_params kin;
-  runtime_kin_from_config(&cfg, &kin);
+  pa10_kin_params_default(&kin);
+  pa10_kin_set_tcp(&kin, cfg.tcp[0], cfg.tcp[1], cfg.tcp[2], cfg.tcp[3], cfg.tcp[4], cfg.tcp[5]);
+  char e[512] = "";
   // The sensor frame as HPL-FTS takes it ([fts] sensor_mm / sensor_rpy_deg).
   kin_pose ee_T_sensor;
   kin_pose_from_xyz_rpy(cfg.fts_sensor[0], cfg.fts_sensor[1], cfg.fts_sensor[2], cfg.fts_sensor[3],
@@ -277,11 +276,11 @@ int calibrate_tool(modicas_client *m, const CalibrateToolOptions &o, CalibrateTo
     return MODICAS_E_TASK;
   }
   out->poses = plan.n_poses;
-  fts_tool tool{};
+  tool_calib_tool tool{};
   tool_calib_to_tool(&solved, &plan.ee_T_sensor, o.name.c_str(), &tool);
   char quality[512], text[2048];
   if (tool_calib_format_quality(&solved, out->poses, quality, sizeof quality) != 0 ||
-      fts_tool_format(&tool, quality, text, sizeof text) != 0) {
+      tool_calib_format_tool(&tool, quality, text, sizeof text) != 0) {
     *err = "the tool record does not fit its buffer";
     return MODICAS_E_USAGE;
   }

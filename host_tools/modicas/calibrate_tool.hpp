@@ -1,5 +1,5 @@
 // calibrate_tool.hpp - `modicas calibrate-tool`: the off-line tool
-// calibration of thesis 5.1 (Heindl's method; firmware/fts/tool_calib.h,
+// calibration of thesis 5.1 (Heindl's method; host_tools/modicas/tool_calib.h,
 // docs/fts.md) driven by a host over DDS.
 //
 // Contract:
@@ -18,12 +18,10 @@
 //     time, so --clock sim at any pace gives the same settle/collect windows.
 //   - The kinematics and the sensor frame come from the configuration file
 //     the target runs with (--config; the defaults otherwise).
-//   - The result is plain numbers and the tool record's text (docs/fts.md),
-//     so that the CLI's other code needs no firmware header: this file and
-//     calibrate_tool.cpp are the host's one exception to its include rule
-//     (the Heindl estimator and the configuration loader are still the
-//     firmware's, firmware/fts/tool_calib.h and core/config.h; see
-//     docs/architecture.md, "Dependencies").
+//   - The estimator is tool_calib.h (host code, the kin library only); the
+//     configuration is read by target_config.hpp (the host's reader of the
+//     few keys it needs). The result is plain numbers and the tool record's
+//     text (docs/fts.md).
 // Returns 0 with the result filled, or a libmodicas error code (MODICAS_E_*)
 // with `err`; a calibration that cannot be solved is MODICAS_E_TASK.
 #pragma once

@@ -1,5 +1,5 @@
 // test_fts_calib.cpp - the off-line tool calibration (Heindl's method,
-// firmware/fts/tool_calib.c), its poses and procedure, the per-tool and
+// host_tools/modicas/tool_calib.c, host code), its poses and procedure, the per-tool and
 // sensor files (fts_tool.c), and the [fts] configuration.
 //
 // Oracles: Eigen's column-pivoting QR on the stacked least-squares problem
@@ -306,7 +306,7 @@ TEST(FtsCalib, HeindlOnThePlantRecoversTheTrueToolWithNoise) {
               TOOL_CALIB_OK);
     const CalibOutcome c = calibrateOnPlant(noise, b_true, plan, r);
     ASSERT_EQ(c.status, TOOL_CALIB_OK) << tool_calib_strerror(c.status);
-    fts_tool tool;
+    tool_calib_tool tool;
     tool_calib_to_tool(&c.res, &plan.ee_T_sensor, "test-tool", &tool);
     const double em = std::fabs(tool.mass - m_true) / m_true;
     const double ec = (Eigen::Vector3d(tool.com[0], tool.com[1], tool.com[2]) - com_true).norm();
@@ -404,14 +404,31 @@ TEST(FtsCalib, ToolFileRoundTripAndHplFtsLoadsIt) {
   kin_pose ee_T_s;
   kin_pose_identity(&ee_T_s);
   ee_T_s.p.v[2] = 0.03;
-  fts_tool t;
+  // The host writes the record (tool_calib_format_tool, host_tools/modicas),
+  // the firmware reads it (fts_tool_parse via HPL-FTS's configuration).
+  static_assert(TOOL_CALIB_NAME_LEN == FTS_TOOL_NAME_LEN, "the tool record's name length");
+  tool_calib_tool t;
   tool_calib_to_tool(&res, &ee_T_s, "drill-guide", &t);
   EXPECT_NEAR(t.com[2], 0.0751, 1e-15) << "sensor frame -> flange frame";
   char extra[256], text[1024];
-  ASSERT_EQ(tool_calib_format_quality(&res, 12, extra, sizeof extra), FTS_TOOL_OK);
-  ASSERT_EQ(fts_tool_format(&t, extra, text, sizeof text), FTS_TOOL_OK);
+  ASSERT_EQ(tool_calib_format_quality(&res, 12, extra, sizeof extra), TOOL_CALIB_OK);
+  ASSERT_EQ(tool_calib_format_tool(&t, extra, text, sizeof text), TOOL_CALIB_OK);
   char small[40];
-  EXPECT_EQ(fts_tool_format(&t, extra, small, sizeof small), FTS_TOOL_ESPACE);
+  EXPECT_EQ(tool_calib_format_tool(&t, extra, small, sizeof small), TOOL_CALIB_ESPACE);
+  // ... the same text as the firmware's own writer of the record
+  fts_tool ft;
+  fts_tool_zero(&ft);
+  std::snprintf(ft.name, sizeof ft.name, "%s", t.name);
+  ft.mass = t.mass;
+  std::memcpy(ft.com, t.com, sizeof ft.com);
+  std::memcpy(ft.bias, t.bias, sizeof ft.bias);
+  ft.has_bias = t.has_bias;
+  char fw_text[1024];
+  ASSERT_EQ(fts_tool_format(&ft, extra, fw_text, sizeof fw_text), FTS_TOOL_OK);
+  EXPECT_STREQ(text, fw_text);
+  t.mass = NAN;
+  EXPECT_EQ(tool_calib_format_tool(&t, extra, small, sizeof small), TOOL_CALIB_EINVAL);
+  t.mass = ft.mass;
   const std::string path = tempPath("modicas_tool.ini");
   writeFile(path, text);
 

@@ -11,7 +11,7 @@
 
 extern "C" {
 #include "fts/hpl_fts.h"
-#include "fts/tool_calib.h"
+#include "tool_calib.h"
 #include "hal.h"
 #include "kin/pa10_kin.h"
 #include "mujoco_plant.h"

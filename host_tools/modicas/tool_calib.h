@@ -4,6 +4,10 @@
  * from the sensor's readings its bias (force and torque), the tool's mass
  * and its centre of mass by linear least squares.
  *
+ * Host code: `modicas calibrate-tool` runs it (calibrate_tool.cpp); the
+ * firmware never does (HPL-FTS only loads the tool file it writes). It
+ * moved here from firmware/fts/ (issue 12) and uses the kin library only.
+ *
  * Model (docs/fts.md; the sign convention of fts_tool.h), per sample with
  * g_s the gravity vector in the sensor frame:
  *
@@ -33,7 +37,7 @@
  *      for collect_s feed every (q, w_sensor) sample to tool_calib_add_q()
  *      (w_sensor: hpl_fts's output wrench_sensor, the calibrated reading
  *      before bias and gravity compensation).
- *   3. tool_calib_solve(), then tool_calib_to_tool() and fts_tool_format()
+ *   3. tool_calib_solve(), then tool_calib_to_tool() and tool_calib_format_tool()
  *      give the per-tool file that HPL-FTS loads ([fts] tool_file).
  * tool_calib_run is the same procedure as a small state machine the host
  * can drive from its telemetry loop.
@@ -47,7 +51,6 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "fts_tool.h"
 #include "kin/pa10_kin.h"
 
 #ifdef __cplusplus
@@ -63,8 +66,21 @@ enum tool_calib_status {
     TOOL_CALIB_EFEW = -2,       /* fewer samples than unknowns */
     TOOL_CALIB_ERANK = -3,      /* orientations do not determine the unknowns */
     TOOL_CALIB_EMASS = -4,      /* estimated mass <= 0: no centre of mass */
-    TOOL_CALIB_ELIMIT = -5      /* a pose would leave the joint limits */
+    TOOL_CALIB_ELIMIT = -5,     /* a pose would leave the joint limits */
+    TOOL_CALIB_ESPACE = -6      /* output buffer too small */
 };
+
+/* The per-tool record HPL-FTS loads ([tool] in a tool file, docs/fts.md;
+ * the firmware's fts_tool, which reads what tool_calib_format_tool writes:
+ * FtsCalib.ToolFileRoundTripAndHplFtsLoadsIt). */
+#define TOOL_CALIB_NAME_LEN 32
+typedef struct {
+    char name[TOOL_CALIB_NAME_LEN];
+    double mass;                /* [kg] */
+    double com[3];              /* centre of mass, flange frame [m] */
+    double bias[6];             /* sensor bias [N, N m], sensor frame */
+    int has_bias;
+} tool_calib_tool;
 
 /* The normal equations of both problems. */
 typedef struct {
@@ -102,10 +118,14 @@ int tool_calib_solve(const tool_calib_acc *a, tool_calib_result *r);
 /* The result as the per-tool record HPL-FTS loads (centre of mass into the
  * flange frame). */
 void tool_calib_to_tool(const tool_calib_result *r, const kin_pose *ee_T_sensor,
-                        const char *name, fts_tool *t);
+                        const char *name, tool_calib_tool *t);
 /* The quality lines for the tool file (residual_n, ..., sd_com_mm), for
- * fts_tool_format()'s extra. FTS_TOOL_OK or FTS_TOOL_ESPACE. */
+ * tool_calib_format_tool()'s extra. TOOL_CALIB_OK or TOOL_CALIB_ESPACE. */
 int tool_calib_format_quality(const tool_calib_result *r, int poses, char *buf, size_t len);
+/* The tool file's text: a comment, [tool] name, mass_kg, com_mm, bias_n,
+ * bias_nm (if has_bias), then extra. TOOL_CALIB_OK, TOOL_CALIB_EINVAL (a
+ * non-finite value, a name with a line break, ';' or '#'), TOOL_CALIB_ESPACE. */
+int tool_calib_format_tool(const tool_calib_tool *t, const char *extra, char *buf, size_t len);
 
 /* ---- poses ----------------------------------------------------------------- */
 

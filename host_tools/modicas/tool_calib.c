@@ -7,6 +7,18 @@
 #include <stdio.h>
 #include <string.h>
 
+/* Gravity in the sensor frame: g_s = s_R_ee ee_R_base g_base (the
+ * firmware's fts_gravity_in_sensor, the same two products). */
+static void gravity_in_sensor(const kin_mat3 *base_R_ee, const kin_pose *ee_T_sensor,
+                              const double g_base[3], double g_s[3])
+{
+    kin_vec3 gb = { { g_base[0], g_base[1], g_base[2] } }, ge, gs;
+    kin_m3_mul_tv(base_R_ee, &gb, &ge);
+    kin_m3_mul_tv(&ee_T_sensor->R, &ge, &gs);
+    for (int i = 0; i < 3; i++)
+        g_s[i] = gs.v[i];
+}
+
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
 #endif
@@ -59,7 +71,7 @@ int tool_calib_add_q(tool_calib_acc *a, const pa10_kin_params *kp, const kin_pos
     if (!kin_all_finite(g_base, 3) || pa10_fk_compute(kp, q, &fk) != KIN_OK)
         return TOOL_CALIB_EINVAL;
     double g_s[3];
-    fts_gravity_in_sensor(&fk.base_T_ee.R, ee_T_sensor, g_base, g_s);
+    gravity_in_sensor(&fk.base_T_ee.R, ee_T_sensor, g_base, g_s);
     return tool_calib_add(a, g_s, w_s);
 }
 
@@ -180,12 +192,12 @@ int tool_calib_solve(const tool_calib_acc *a, tool_calib_result *r)
 }
 
 void tool_calib_to_tool(const tool_calib_result *r, const kin_pose *ee_T_sensor, const char *name,
-                        fts_tool *t)
+                        tool_calib_tool *t)
 {
-    fts_tool_zero(t);
+    memset(t, 0, sizeof(*t));
     if (name) {
-        strncpy(t->name, name, FTS_TOOL_NAME_LEN - 1);
-        t->name[FTS_TOOL_NAME_LEN - 1] = '\0';
+        strncpy(t->name, name, TOOL_CALIB_NAME_LEN - 1);
+        t->name[TOOL_CALIB_NAME_LEN - 1] = '\0';
     }
     t->mass = r->mass;
     /* c_ee = ee_p_s + ee_R_s c_s */
@@ -205,7 +217,39 @@ int tool_calib_format_quality(const tool_calib_result *r, int poses, char *buf, 
                      "sd_mass_kg = %.3g\nsd_com_mm = %.3g %.3g %.3g\n",
                      r->rms_force, r->rms_torque, r->n, poses, r->sd_mass, r->sd_com[0] * 1e3,
                      r->sd_com[1] * 1e3, r->sd_com[2] * 1e3);
-    return n < 0 || (size_t)n >= len ? FTS_TOOL_ESPACE : FTS_TOOL_OK;
+    return n < 0 || (size_t)n >= len ? TOOL_CALIB_ESPACE : TOOL_CALIB_OK;
+}
+
+int tool_calib_format_tool(const tool_calib_tool *t, const char *extra, char *buf, size_t len)
+{
+    if (!kin_all_finite(&t->mass, 1) || !kin_all_finite(t->com, 3) || !kin_all_finite(t->bias, 6))
+        return TOOL_CALIB_EINVAL;
+    for (const char *c = t->name; *c; c++)
+        if (*c == '\n' || *c == '\r' || *c == ';' || *c == '#')
+            return TOOL_CALIB_EINVAL;
+    int n = snprintf(buf, len,
+                     "; tool calibration (Heindl), written by modicas calibrate-tool; docs/fts.md\n"
+                     "[tool]\n"
+                     "name = %s\n"
+                     "mass_kg = %.9g\n"
+                     "com_mm = %.9g %.9g %.9g\n",
+                     t->name, t->mass, t->com[0] * 1e3, t->com[1] * 1e3, t->com[2] * 1e3);
+    if (n < 0 || (size_t)n >= len)
+        return TOOL_CALIB_ESPACE;
+    size_t used = (size_t)n;
+    if (t->has_bias) {
+        n = snprintf(buf + used, len - used, "bias_n = %.9g %.9g %.9g\nbias_nm = %.9g %.9g %.9g\n",
+                     t->bias[0], t->bias[1], t->bias[2], t->bias[3], t->bias[4], t->bias[5]);
+        if (n < 0 || (size_t)n >= len - used)
+            return TOOL_CALIB_ESPACE;
+        used += (size_t)n;
+    }
+    if (extra) {
+        n = snprintf(buf + used, len - used, "%s", extra);
+        if (n < 0 || (size_t)n >= len - used)
+            return TOOL_CALIB_ESPACE;
+    }
+    return TOOL_CALIB_OK;
 }
 
 /* ---- poses --------------------------------------------------------------------- */
