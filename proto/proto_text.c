@@ -3,7 +3,7 @@
  * firmware/core/scenario.c (issue 12); the fixture class builders are the
  * firmware's vf_spec_* helpers (firmware/vf/vf_spec.c) on the wire struct,
  * statement for statement, so that both give the same bits
- * (ProtoText.* in tests/unit/test_proto_text.cpp checks it).
+ * (ProtoText.* in tests/unit/test_proto_wire.cpp checks it).
  */
 #include "proto_text.h"
 

@@ -83,7 +83,8 @@ typedef struct {
 /* Parses a whole file / string. 0, or -1 with "name:line: message". */
 int scenario_load(scenario *s, const char *path, char *err, size_t errlen);
 int scenario_parse(scenario *s, const char *text, const char *name, char *err, size_t errlen);
-/* Parses one command line without WHEN (used by `modicas run` too). */
+/* Parses one command line without WHEN (proto_text_command, the parser
+ * `modicas run` uses too, translated by the CPM). */
 int scenario_parse_command(const char *line, command *cmd, char *err, size_t errlen);
 
 #ifdef __cplusplus
