@@ -62,7 +62,7 @@ libmodicas-test: libmodicas
 	    echo "proto (PROTO_CPPFLAGS) can include $$inc"; exit 1; fi; \
 	done; echo "host_tools and proto cannot reach firmware/ or hal/ headers"
 
-PROGRAMS   += $(MODLIB_SO)
+# (not in PROGRAMS: those are the programs of build/bin)
 all: libmodicas
 TEST_STEPS += libmodicas-test
 TEST_BINS  += libmodicas
