@@ -65,8 +65,10 @@ INC_sim_hal/pa10-sim := -Ihal/include -Ihal -Iproto -Isim_hal/pa10-sim
 INC_EVERYTHING       := -Ifirmware -Ihal/include -Ihal -Iproto -Isim_hal
 INC_tests            := $(INC_EVERYTHING)
 INC_bench            := $(INC_EVERYTHING)
-INC_host_tools       := $(INC_EVERYTHING)
-INC_proto            := $(INC_EVERYTHING)
+# host_tools and proto: their own CPPFLAGS (HOST_CPPFLAGS in mk/dds.mk,
+# EXP_CPPFLAGS in mk/experiments.mk, PROTO_CPPFLAGS), nothing added here.
+INC_host_tools       :=
+INC_proto            := -Iproto
 inc_dir_ = $(patsubst %/,%,$(dir $(1)))
 inc_of   = $(if $(INC_$(call inc_dir_,$(1))),$(INC_$(call inc_dir_,$(1))),$(INC_$(firstword $(subst /, ,$(1)))))
 
@@ -76,9 +78,19 @@ KIN_OBJ  := $(KIN_SRC:%.c=$(OBJ)/%.o)
 KIN_AOBJ := $(KIN_SRC:%.c=$(ASANOBJ)/%.o)
 KIN_LIB  := $(BUILD)/lib/libmodicas_kin.a
 
+# libmodicas_proto (C11, PIC, static): the protocol's leaf library - wire
+# structs, codec, names, the text form of a command (proto/*.c but the
+# proto_tool program). It compiles with -Iproto only: an include of firmware/
+# or hal/ is a build error. Linked into the firmware, libmodicas and the tools.
+PROTO_SRC  := $(filter-out proto/proto_tool.c,$(wildcard proto/*.c))
+PROTO_OBJ  := $(PROTO_SRC:%.c=$(OBJ)/%.o)
+PROTO_AOBJ := $(PROTO_SRC:%.c=$(ASANOBJ)/%.o)
+PROTO_LIB  := $(BUILD)/lib/libmodicas_proto.a
+PROTO_CPPFLAGS := -Iproto -MMD -MP
+
 # The firmware proper (C11): runtime, comm, controllers, sensor loops, HAL.
 FW_SRC  := $(wildcard firmware/core/*.c firmware/comm/*.c firmware/control/*.c \
-                      firmware/fts/*.c firmware/nav/*.c firmware/vf/*.c hal/*.c) proto/flagnames.c
+                      firmware/fts/*.c firmware/nav/*.c firmware/vf/*.c hal/*.c)
 FW_OBJ  := $(FW_SRC:%.c=$(OBJ)/%.o)
 FW_AOBJ := $(FW_SRC:%.c=$(ASANOBJ)/%.o)
 FW_LIB  := $(BUILD)/lib/libmodicas_fw.a
@@ -187,6 +199,14 @@ $(BUILD)/lib/libmodicas_kin_asan.a: $(KIN_AOBJ)
 	@mkdir -p $(@D)
 	$(AR) rcs $@ $^
 
+$(PROTO_LIB): $(PROTO_OBJ)
+	@mkdir -p $(@D)
+	$(AR) rcs $@ $^
+
+$(BUILD)/lib/libmodicas_proto_asan.a: $(PROTO_AOBJ)
+	@mkdir -p $(@D)
+	$(AR) rcs $@ $^
+
 $(FW_LIB): $(FW_OBJ)
 	@mkdir -p $(@D)
 	$(AR) rcs $@ $^
@@ -203,9 +223,9 @@ $(BUILD)/lib/libmodicas_sim_asan.a: $(SIM_AOBJ)
 	@mkdir -p $(@D)
 	$(AR) rcs $@ $^
 
-ALL_LIBS      := $(FW_LIB) $(SIM_LIB) $(KIN_LIB)
+ALL_LIBS      := $(FW_LIB) $(SIM_LIB) $(KIN_LIB) $(PROTO_LIB)
 ALL_LIBS_ASAN := $(BUILD)/lib/libmodicas_fw_asan.a $(BUILD)/lib/libmodicas_sim_asan.a \
-                 $(BUILD)/lib/libmodicas_kin_asan.a
+                 $(BUILD)/lib/libmodicas_kin_asan.a $(BUILD)/lib/libmodicas_proto_asan.a
 # LINK_ALL: a program with the plant linked in (tests, benches, experiments);
 # LINK_TARGET: one without it (modicasd, pa10-sim: no MuJoCo, EGL, OpenGL or
 # PNG; `--hal mujoco` loads the module). --start-group: the archives refer to
@@ -213,7 +233,7 @@ ALL_LIBS_ASAN := $(BUILD)/lib/libmodicas_fw_asan.a $(BUILD)/lib/libmodicas_sim_a
 LINK_ALL      = $(call hal_link,$(HAL_LINKED_SIM)) -Wl,--start-group $(1) -Wl,--end-group \
                 $(SIM_LIBS) $(FW_LIBS)
 LINK_TARGET   = $(call hal_link,$(HAL_LINKED)) -Wl,--start-group $(1) -Wl,--end-group $(FW_LIBS)
-TARGET_LIBS  := $(FW_LIB) $(KIN_LIB)
+TARGET_LIBS  := $(FW_LIB) $(KIN_LIB) $(PROTO_LIB)
 
 $(BIN)/modicasd: $(OBJ)/firmware/modicasd.o $(TARGET_LIBS) | $(HAL_MODULES) $(MODEL_FILES)
 	@mkdir -p $(@D)
@@ -264,6 +284,10 @@ $(OBJ)/bench/%.o: CXXFLAGS += $(KDL_CFLAGS)
 # The module's objects are position-independent (the hal/ drivers as well:
 # one object serves the programs and the module).
 $(OBJ)/sim_hal/%.o $(OBJ)/hal/%.o: CFLAGS += -fPIC
+# proto/: its own directory only (INC_proto), position-independent (libmodicas.so).
+$(OBJ)/proto/%.o: CPPFLAGS := $(PROTO_CPPFLAGS)
+$(OBJ)/proto/%.o: CFLAGS += -fPIC
+$(ASANOBJ)/proto/%.o: CPPFLAGS := $(PROTO_CPPFLAGS)
 
 $(OBJ)/%.o: %.c
 	@mkdir -p $(@D)

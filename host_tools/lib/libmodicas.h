@@ -25,6 +25,12 @@
  *
  * Every function that can fail returns MODICAS_OK or a negative
  * MODICAS_E_*, with a message in err for a person.
+ *
+ * Published as libmodicas.so.0 (pkg-config `modicas`; docs/protocol.md,
+ * "Linking a host"), with libmodicas_proto inside: this header includes only
+ * proto.h (and through it proto_wire.h, names.def), never a firmware header,
+ * so a firmware refactor is no change of this ABI. Commands, acks and
+ * telemetry are the wire structs of proto_wire.h.
  */
 #ifndef MODICAS_LIBMODICAS_H
 #define MODICAS_LIBMODICAS_H
@@ -32,8 +38,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "comm/proto.h"
-#include "core/command.h"
+#include "proto.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -76,8 +81,8 @@ typedef struct {
 } modicas_mdl_entry;
 
 typedef struct {
-    ack done;                   /* CMD-DONE, or the CMD-FAIL */
-    ack task;                   /* TSK-DONE (MODICAS_WAIT) */
+    proto_ack done;             /* CMD-DONE, or the CMD-FAIL */
+    proto_ack task;             /* TSK-DONE (MODICAS_WAIT) */
     int got_task;
     const modicas_mdl_entry *entry;   /* the instance sent */
     double rtt_s;               /* send -> CMD-DONE/CMD-FAIL [s] */
@@ -126,9 +131,9 @@ const char *modicas_target_name(const modicas_client *m);
 int modicas_send_named(modicas_client *m, const char *tag, const proto_named *vals, int nvals,
                        unsigned flags, double timeout_s, modicas_result *res, char *err,
                        size_t errlen);
-/* A command struct (e.g. from scenario_parse_command), through the
- * compiled table's names, encoded by the received MDL. */
-int modicas_send_command(modicas_client *m, const command *c, unsigned flags, double timeout_s,
+/* A wire command (e.g. from proto_text_command, proto_text.h), through
+ * the compiled table's names, encoded by the received MDL. */
+int modicas_send_command(modicas_client *m, const proto_command *c, unsigned flags, double timeout_s,
                          modicas_result *res, char *err, size_t errlen);
 /* Raw bytes (tests of the target's decoder). */
 int modicas_send_packet(modicas_client *m, const uint8_t *pkt, size_t len, uint8_t flags,

@@ -9,11 +9,12 @@
 #include <mutex>
 #include <thread>
 
+#include "target_config.hpp"
+
 extern "C" {
-#include "core/config.h"
-#include "core/runtime_params.h"
-#include "core/scenario.h"
 #include "kin/kin_math.h"
+#include "proto_text.h"
+#include "tool_calib.h"
 }
 
 namespace {
@@ -95,9 +96,9 @@ void on_tel(void *user, const modicas_tel *t) {
 
 int send_text(modicas_client *m, const std::string &text, bool wait, double timeout, modicas_result *res,
               std::string *err) {
-  command c;
+  proto_command c;
   char e[512] = "";
-  if (scenario_parse_command(text.c_str(), &c, e, sizeof e) != 0) {
+  if (proto_text_command(text.c_str(), &c, e, sizeof e) != 0) {
     *err = text + ": " + e;
     return MODICAS_E_USAGE;
   }
@@ -135,9 +136,9 @@ int bring_up(modicas_client *m, std::string *err) {
     return MODICAS_E_REFUSED;
   }
   int state = static_cast<int>(*st);
-  if (state == SYS_CONFIG && (rc = send_text(m, "INIT", false, 30.0, nullptr, err)) != MODICAS_OK) return rc;
-  if (state <= SYS_WAIT && (rc = send_text(m, "START", false, 10.0, nullptr, err)) != MODICAS_OK) return rc;
-  if (state > SYS_RUNNING) {
+  if (state == PROTO_STATE_CONFIG && (rc = send_text(m, "INIT", false, 30.0, nullptr, err)) != MODICAS_OK) return rc;
+  if (state <= PROTO_STATE_WAIT && (rc = send_text(m, "START", false, 10.0, nullptr, err)) != MODICAS_OK) return rc;
+  if (state > PROTO_STATE_RUNNING) {
     *err = "the target is exiting";
     return MODICAS_E_REFUSED;
   }
@@ -148,16 +149,17 @@ int bring_up(modicas_client *m, std::string *err) {
 
 }  // namespace
 
+static_assert(kToolNameMax == TOOL_CALIB_NAME_LEN - 1, "the tool record's name length");
+
 int calibrate_tool(modicas_client *m, const CalibrateToolOptions &o, CalibrateToolResult *out, std::string *err) {
-  modicas_config cfg;
-  config_defaults(&cfg);
-  char e[512] = "";
-  if (!o.config.empty() && config_load(&cfg, o.config.c_str(), e, sizeof e) != 0) {
-    *err = e;
-    return MODICAS_E_USAGE;
-  }
+  TargetConfig cfg;
+  target_config_defaults(&cfg);
+  if (!o.config.empty() && target_config_load(o.config, &cfg, err) != 0) return MODICAS_E_USAGE;
+  // The kinematics as modicasd builds them (runtime_kin_from_config).
   pa10_kin_params kin;
-  runtime_kin_from_config(&cfg, &kin);
+  pa10_kin_params_default(&kin);
+  pa10_kin_set_tcp(&kin, cfg.tcp[0], cfg.tcp[1], cfg.tcp[2], cfg.tcp[3], cfg.tcp[4], cfg.tcp[5]);
+  char e[512] = "";
   // The sensor frame as HPL-FTS takes it ([fts] sensor_mm / sensor_rpy_deg).
   kin_pose ee_T_sensor;
   kin_pose_from_xyz_rpy(cfg.fts_sensor[0], cfg.fts_sensor[1], cfg.fts_sensor[2], cfg.fts_sensor[3],
@@ -267,13 +269,30 @@ int calibrate_tool(modicas_client *m, const CalibrateToolOptions &o, CalibrateTo
     *err = std::string("calibration failed: ") + tool_calib_strerror(run.status);
     return MODICAS_E_TASK;
   }
-  st = tool_calib_run_finish(&run, &out->res);
+  tool_calib_result solved{};
+  st = tool_calib_run_finish(&run, &solved);
   if (st != TOOL_CALIB_OK) {
     *err = std::string("calibration failed: ") + tool_calib_strerror(st);
     return MODICAS_E_TASK;
   }
   out->poses = plan.n_poses;
-  tool_calib_to_tool(&out->res, &plan.ee_T_sensor, "calibrated", &out->tool);
+  tool_calib_tool tool{};
+  tool_calib_to_tool(&solved, &plan.ee_T_sensor, o.name.c_str(), &tool);
+  char quality[512], text[2048];
+  if (tool_calib_format_quality(&solved, out->poses, quality, sizeof quality) != 0 ||
+      tool_calib_format_tool(&tool, quality, text, sizeof text) != 0) {
+    *err = "the tool record does not fit its buffer";
+    return MODICAS_E_USAGE;
+  }
+  out->record = text;
+  out->mass = tool.mass;
+  std::memcpy(out->com, tool.com, sizeof out->com);
+  std::memcpy(out->bias, solved.bias, sizeof out->bias);
+  out->sd_mass = solved.sd_mass;
+  std::memcpy(out->sd_com, solved.sd_com, sizeof out->sd_com);
+  out->rms_force = solved.rms_force;
+  out->rms_torque = solved.rms_torque;
+  out->samples = solved.n;
   // Back home, so that the arm ends where it started.
   rc = send_text(m, pose_text(home, o.vmax_deg_s, o.amax_deg_s2) + " wait", true, o.timeout_s, nullptr, err);
   return rc;

@@ -1,5 +1,5 @@
 // calibrate_tool.hpp - `modicas calibrate-tool`: the off-line tool
-// calibration of thesis 5.1 (Heindl's method; firmware/fts/tool_calib.h,
+// calibration of thesis 5.1 (Heindl's method; host_tools/modicas/tool_calib.h,
 // docs/fts.md) driven by a host over DDS.
 //
 // Contract:
@@ -18,6 +18,10 @@
 //     time, so --clock sim at any pace gives the same settle/collect windows.
 //   - The kinematics and the sensor frame come from the configuration file
 //     the target runs with (--config; the defaults otherwise).
+//   - The estimator is tool_calib.h (host code, the kin library only); the
+//     configuration is read by target_config.hpp (the host's reader of the
+//     few keys it needs). The result is plain numbers and the tool record's
+//     text (docs/fts.md).
 // Returns 0 with the result filled, or a libmodicas error code (MODICAS_E_*)
 // with `err`; a calibration that cannot be solved is MODICAS_E_TASK.
 #pragma once
@@ -26,9 +30,11 @@
 #include <vector>
 
 extern "C" {
-#include "fts/tool_calib.h"
 #include "libmodicas.h"
 }
+
+// Longest tool name of a tool record (FTS_TOOL_NAME_LEN - 1).
+constexpr size_t kToolNameMax = 31;
 
 struct CalibrateToolOptions {
   std::string config;            // modicasd's configuration file ("" = defaults)
@@ -39,11 +45,19 @@ struct CalibrateToolOptions {
   double amax_deg_s2 = 40.0;     // [deg/s^2]
   double timeout_s = 600.0;      // the whole procedure, target time not counted
   bool verbose = false;          // progress on stderr
+  std::string name = "tool";     // the tool record's name (1..kToolNameMax characters)
 };
 
 struct CalibrateToolResult {
-  tool_calib_result res{};
-  fts_tool tool{};               // the per-tool record (com in the flange frame)
+  double mass = 0;               // [kg]
+  double com[3] = {0, 0, 0};     // centre of mass, flange frame [m]
+  double bias[6] = {0, 0, 0, 0, 0, 0};   // sensor bias [N, N m], sensor frame
+  double sd_mass = 0;            // 1 sigma [kg]
+  double sd_com[3] = {0, 0, 0};  // 1 sigma [m]
+  double rms_force = 0;          // residual per component [N]
+  double rms_torque = 0;         // [N m]
+  int samples = 0;
+  std::string record;            // the tool file text ([tool] with the quality lines)
   int poses = 0;
   double target_time_s = 0;      // executive time the procedure took
 };

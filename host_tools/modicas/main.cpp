@@ -30,12 +30,8 @@
 #include <vector>
 
 extern "C" {
-#include "comm/proto.h"
-#include "control/tcl_rob.h"
-#include "core/command.h"
-#include "core/runtime.h"
-#include "core/scenario.h"
 #include "libmodicas.h"
+#include "proto_text.h"
 }
 
 #include "calibrate_tool.hpp"
@@ -226,11 +222,11 @@ int report(const Global &g, int rc, const modicas_result &res, const std::string
       j["rtt_ms"] = res.rtt_s * 1e3;
     }
     if (rc == MODICAS_E_REFUSED) {
-      j["code"] = cmd_error_name(res.done.code);
+      j["code"] = proto_error_name(res.done.code);
       j["code_value"] = static_cast<int>(res.done.code);
       j["reason"] = res.done.reason;
     } else if (rc == MODICAS_E_TASK) {
-      j["code"] = cmd_error_name(res.task.code);
+      j["code"] = proto_error_name(res.task.code);
       j["code_value"] = static_cast<int>(res.task.code);
       j["reason"] = res.task.reason;
     } else if (rc != MODICAS_OK) {
@@ -243,7 +239,7 @@ int report(const Global &g, int rc, const modicas_result &res, const std::string
       std::cout << tag << ": seq " << res.done.seq << " CMD-DONE" << (res.got_task ? ", TSK-DONE" : "")
                 << std::endl;
   } else if (rc == MODICAS_E_REFUSED) {
-    std::cerr << "modicas: " << tag << " refused: " << cmd_error_name(res.done.code) << " ("
+    std::cerr << "modicas: " << tag << " refused: " << proto_error_name(res.done.code) << " ("
               << res.done.code << "): " << res.done.reason << std::endl;
   } else {
     std::cerr << "modicas: " << err << std::endl;
@@ -282,8 +278,8 @@ json get_json(const std::string &var, const modicas_result &res) {
   if (var == "state") {
     uint32_t faults = static_cast<uint32_t>(field("faults", 1)[0]);
     int st = static_cast<int>(field("state", 1)[0]), sub = static_cast<int>(field("substate", 1)[0]);
-    return json{{"state", sys_state_name(static_cast<sys_state>(st))},
-                {"substate", rob_substate_name(static_cast<rob_substate>(sub))},
+    return json{{"state", proto_state_name(st)},
+                {"substate", proto_substate_name(sub)},
                 {"faults", fault_names(faults)},
                 {"faults_value", faults},
                 {"brakes_released", static_cast<int>(field("brakes_released", 1)[0])},
@@ -335,11 +331,11 @@ std::string get_text(const std::string &var, const json &j) {
 // The name `modicas get` takes for a GET variable (NULL if none).
 const char *get_var_name(int var) {
   switch (var) {
-  case VAR_JOINTS: return "joints";
-  case VAR_TCP: return "tcp";
-  case VAR_STATE: return "state";
-  case VAR_WRENCH: return "wrench";
-  case VAR_TIMING: return "timing";
+  case PROTO_VAR_JOINTS: return "joints";
+  case PROTO_VAR_TCP: return "tcp";
+  case PROTO_VAR_STATE: return "state";
+  case PROTO_VAR_WRENCH: return "wrench";
+  case PROTO_VAR_TIMING: return "timing";
   default: return nullptr;
   }
 }
@@ -438,8 +434,8 @@ Line status_line(const modicas_tel &rob, const modicas_tel *fts) {
     m = get(*fts, "m", 3);
   }
   Line l;
-  const char *sname = sys_state_name(static_cast<sys_state>(static_cast<int>(st)));
-  const char *subname = rob_substate_name(static_cast<rob_substate>(static_cast<int>(sub)));
+  const char *sname = proto_state_name(static_cast<int>(st));
+  const char *subname = proto_substate_name(static_cast<int>(sub));
   std::vector<double> qd(6), pmm(3), rpy{roll / kDeg, pitch / kDeg, yaw / kDeg};
   for (int i = 0; i < 6; i++) qd[static_cast<size_t>(i)] = q[static_cast<size_t>(i)] / kDeg;
   for (int i = 0; i < 3; i++) pmm[static_cast<size_t>(i)] = p[static_cast<size_t>(i)] * 1e3;
@@ -627,7 +623,7 @@ int do_run(const Global &g, const std::string &path) {
     std::string text;
     bool sleep;
     double seconds;
-    command c;
+    proto_command c;
   };
   std::vector<Step> steps;
   std::string line;
@@ -651,7 +647,7 @@ int do_run(const Global &g, const std::string &path) {
       s.seconds = sec;
     } else {
       char err[256];
-      if (scenario_parse_command(t.c_str(), &s.c, err, sizeof err) != 0) {
+      if (proto_text_command(t.c_str(), &s.c, err, sizeof err) != 0) {
         report_error(g, MODICAS_E_USAGE, path + ":" + std::to_string(lineno) + ": " + err);
         return kExitUsage;
       }
@@ -671,16 +667,16 @@ int do_run(const Global &g, const std::string &path) {
     char e[512] = "";
     bool wait = s.c.wait != 0;
     rc = modicas_send_command(sess.m, &s.c, wait ? MODICAS_WAIT : 0, timeout_for(g, wait), &res, e, sizeof e);
-    const char *tag = res.entry ? res.entry->tag : cmd_name(s.c.kind);
+    const char *tag = res.entry ? res.entry->tag : proto_cmd_name(s.c.kind);
     if (g.json) {
       json j{{"line", s.line}, {"command", s.text}, {"tag", tag}, {"result", result_name(rc)}};
       if (rc == MODICAS_E_REFUSED) {
-        j["code"] = cmd_error_name(res.done.code);
+        j["code"] = proto_error_name(res.done.code);
         j["reason"] = res.done.reason;
       } else if (rc != MODICAS_OK) {
         j["error"] = e;
       }
-      if (rc == MODICAS_OK && s.c.kind == CMD_GET) {
+      if (rc == MODICAS_OK && s.c.kind == PROTO_CMD_GET) {
         j["data"] = std::vector<double>(res.done.data, res.done.data + res.done.ndata);  // SI, wire order
         if (const char *vn = get_var_name(s.c.u.get.var)) {
           try {
@@ -693,7 +689,7 @@ int do_run(const Global &g, const std::string &path) {
     } else {
       if (rc == MODICAS_OK) {
         std::cout << path << ":" << s.line << ": " << s.text << ": done";
-        if (s.c.kind == CMD_GET) {
+        if (s.c.kind == PROTO_CMD_GET) {
           const char *vn = get_var_name(s.c.u.get.var);
           try {
             if (!vn) throw std::runtime_error("unknown variable");
@@ -704,7 +700,7 @@ int do_run(const Global &g, const std::string &path) {
         }
         std::cout << std::endl;
       } else if (rc == MODICAS_E_REFUSED) {
-        std::cerr << path << ":" << s.line << ": " << s.text << ": refused: " << cmd_error_name(res.done.code)
+        std::cerr << path << ":" << s.line << ": " << s.text << ": refused: " << proto_error_name(res.done.code)
                   << ": " << res.done.reason << std::endl;
       } else {
         std::cerr << path << ":" << s.line << ": " << s.text << ": " << e << std::endl;
@@ -811,8 +807,8 @@ struct CalibCli {
 };
 
 int do_calibrate_tool(const Global &g, CalibCli &c) {
-  if (c.name.empty() || c.name.size() >= FTS_TOOL_NAME_LEN || c.name.find_first_of(" \t\r\n=;#") != std::string::npos)
-    throw CLI::ValidationError("--name", "a word of 1.." + std::to_string(FTS_TOOL_NAME_LEN - 1) +
+  if (c.name.empty() || c.name.size() > kToolNameMax || c.name.find_first_of(" \t\r\n=;#") != std::string::npos)
+    throw CLI::ValidationError("--name", "a word of 1.." + std::to_string(kToolNameMax) +
                                              " characters without blanks, '=', ';' or '#'");
   Session s;
   int rc = open_session(g, true, s);
@@ -820,27 +816,21 @@ int do_calibrate_tool(const Global &g, CalibCli &c) {
   c.o.verbose = c.o.verbose || !g.json;
   CalibrateToolResult r;
   std::string err;
+  c.o.name = c.name;
   rc = calibrate_tool(s.m, c.o, &r, &err);
   if (rc != MODICAS_OK) {
     report_error(g, rc, "calibrate-tool: " + err);
     return exit_of(rc);
   }
-  std::snprintf(r.tool.name, sizeof r.tool.name, "%s", c.name.c_str());
-  char quality[512], text[2048];
-  if (tool_calib_format_quality(&r.res, r.poses, quality, sizeof quality) != 0 ||
-      fts_tool_format(&r.tool, quality, text, sizeof text) != 0) {
-    report_error(g, MODICAS_E_USAGE, "calibrate-tool: the tool record does not fit its buffer");
-    return kExitUsage;
-  }
   if (!c.out.empty()) {
     std::ofstream f(c.out);
-    if (!(f << text) || !f.flush()) {
+    if (!(f << r.record) || !f.flush()) {
       report_error(g, MODICAS_E_USAGE, "calibrate-tool: cannot write " + c.out);
       return kExitUsage;
     }
   }
   if (c.apply) {
-    std::vector<double> mass{r.tool.mass}, com{r.tool.com[0], r.tool.com[1], r.tool.com[2]};
+    std::vector<double> mass{r.mass}, com{r.com[0], r.com[1], r.com[2]};
     modicas_result res;
     rc = send_on(g, s, "SET_TOOL", {nv("mass", mass), nv("com", com)}, false, res, err);
     if (rc != MODICAS_OK) {
@@ -848,29 +838,29 @@ int do_calibrate_tool(const Global &g, CalibCli &c) {
       return exit_of(rc);
     }
   }
-  const tool_calib_result &q = r.res;
-  std::vector<double> com_mm{r.tool.com[0] * 1e3, r.tool.com[1] * 1e3, r.tool.com[2] * 1e3};
+  const CalibrateToolResult &q = r;
+  std::vector<double> com_mm{r.com[0] * 1e3, r.com[1] * 1e3, r.com[2] * 1e3};
   std::vector<double> bias_f{q.bias[0], q.bias[1], q.bias[2]}, bias_m{q.bias[3], q.bias[4], q.bias[5]};
   std::vector<double> sd_com_mm{q.sd_com[0] * 1e3, q.sd_com[1] * 1e3, q.sd_com[2] * 1e3};
   if (g.json) {
-    json j{{"result", "done"},       {"name", c.name},           {"mass_kg", r.tool.mass},
+    json j{{"result", "done"},       {"name", c.name},           {"mass_kg", r.mass},
            {"com_mm", com_mm},       {"bias_f_n", bias_f},       {"bias_m_nm", bias_m},
            {"sd_mass_kg", q.sd_mass}, {"sd_com_mm", sd_com_mm},  {"rms_force_n", q.rms_force},
-           {"rms_torque_nm", q.rms_torque}, {"samples", q.n},    {"poses", r.poses},
+           {"rms_torque_nm", q.rms_torque}, {"samples", q.samples},    {"poses", r.poses},
            {"target_time_s", r.target_time_s}, {"applied", c.apply}};
     if (!c.out.empty()) j["file"] = c.out;
     std::cout << j.dump() << std::endl;
   } else {
-    std::printf("tool calibration (Heindl): %d poses, %d samples, %.1f s of target time\n", r.poses, q.n,
+    std::printf("tool calibration (Heindl): %d poses, %d samples, %.1f s of target time\n", r.poses, q.samples,
                 r.target_time_s);
-    std::printf("  mass            %9.5f kg     (1 sigma %.2g kg)\n", r.tool.mass, q.sd_mass);
+    std::printf("  mass            %9.5f kg     (1 sigma %.2g kg)\n", r.mass, q.sd_mass);
     std::printf("  centre of mass  %8.3f %8.3f %8.3f mm, flange frame (1 sigma %.2g %.2g %.2g mm)\n", com_mm[0],
                 com_mm[1], com_mm[2], sd_com_mm[0], sd_com_mm[1], sd_com_mm[2]);
     std::printf("  sensor bias     F %7.3f %7.3f %7.3f N   M %7.4f %7.4f %7.4f N m\n", bias_f[0], bias_f[1],
                 bias_f[2], bias_m[0], bias_m[1], bias_m[2]);
     std::printf("  residual (rms)  %.3f N, %.4f N m per component\n", q.rms_force, q.rms_torque);
     if (!c.out.empty()) std::printf("written to %s ([fts] tool_file = %s for later starts)\n", c.out.c_str(), c.out.c_str());
-    if (c.apply) std::printf("applied: SET tool %.5f kg\n", r.tool.mass);
+    if (c.apply) std::printf("applied: SET tool %.5f kg\n", r.mass);
   }
   return kExitDone;
 }
@@ -1016,9 +1006,9 @@ int main(int argc, char **argv) {
         // the simulated surgeon (a simulated plant only): the syntax of a scenario HAND line
         std::string line = "SET hand";
         for (const auto &a : set_args) line += " " + a;
-        command c;
+        proto_command c;
         char e[256] = "";
-        if (scenario_parse_command(line.c_str(), &c, e, sizeof e) != 0) throw CLI::ValidationError("set hand", e);
+        if (proto_text_command(line.c_str(), &c, e, sizeof e) != 0) throw CLI::ValidationError("set hand", e);
         std::vector<double> mode{c.u.set.v[0]}, f{c.u.set.v[1], c.u.set.v[2], c.u.set.v[3]},
             m{c.u.set.v[4], c.u.set.v[5], c.u.set.v[6]}, sw{c.u.set.v[7]};
         return send_named(g, "SET_HAND", {nv("mode", mode), nv("f", f), nv("m", m), nv("switches", sw)}, false);
