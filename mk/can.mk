@@ -25,11 +25,11 @@ all: $(BIN)/pa10-sim $(CAN_BENCH_TOOLS)
 
 $(PA10SIM_LIB): $(PA10SIM_OBJ)
 	@mkdir -p $(@D)
-	$(AR) rcs $@ $^
+	rm -f $@ && $(AR) rcs $@ $^
 
 $(PA10SIM_ALIB): $(PA10SIM_AOBJ)
 	@mkdir -p $(@D)
-	$(AR) rcs $@ $^
+	rm -f $@ && $(AR) rcs $@ $^
 
 # pa10-sim links no MuJoCo: `--backend mujoco` loads the plant module, as
 # modicasd does (so the drives run in a VM or image without MuJoCo).

@@ -72,7 +72,7 @@ $(MODLIB_OBJ): CFLAGS += -fPIC
 
 $(MODLIB): $(MODLIB_OBJ)
 	@mkdir -p $(@D)
-	$(AR) rcs $@ $^
+	rm -f $@ && $(AR) rcs $@ $^
 
 $(MODLIB_SO): $(MODLIB_OBJ) $(DDS_GEN_OBJ) $(PROTO_LIB)
 	@mkdir -p $(@D)

@@ -14,7 +14,7 @@ EXP_OBJ := $(EXP_SRC:%.cpp=$(OBJ)/%.o)
 # Not a host tool: a simulation harness that runs the firmware and the plant
 # in process (like tests/), so it compiles with the firmware's include set,
 # named here (docs/architecture.md, "Dependencies"); not shipped to hosts.
-EXP_CPPFLAGS := -Ifirmware -Ihal -Iproto -Isim_hal -MMD -MP
+EXP_CPPFLAGS := -Ifirmware -Ihal/include -Ihal -Iproto -Isim_hal -MMD -MP
 $(EXP_OBJ): CPPFLAGS := $(EXP_CPPFLAGS)
 EXP_OUT := $(BUILD)/experiments
 EXP_PY  ?= /usr/bin/python3

@@ -86,7 +86,7 @@ $(TSAN_MODLIB): $(TSAN_MOD_OBJ)
 $(TSAN_LIBS) $(TSAN_MODLIB):
 	@mkdir -p $(@D)
 	rm -f $@
-	$(AR) rcs $@ $^
+	rm -f $@ && $(AR) rcs $@ $^
 
 $(TSANBIN)/modicasd: $(TSANOBJ)/firmware/modicasd.o $(TSAN_LIBS)
 	@mkdir -p $(@D)
