@@ -36,7 +36,8 @@ CFLAGS   := -std=c11 $(WARN) $(OPT) -D_GNU_SOURCE -fno-fast-math
 CXXFLAGS := -std=c++17 $(WARN) $(OPT) -I/usr/include/eigen3 -fno-fast-math
 LDLIBS_C := -lm
 
-SANFLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
+SANFLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all \
+            -DMODICAS_STATE_CHECKS=1
 # The sanitizer build at -O1 with line tables (-g1): stack traces keep file and
 # line, and it compiles 2.7x faster than -O2 -g (Eigen-heavy tests: 54 s -> 20 s
 # per file), which was most of `make test`'s build time.

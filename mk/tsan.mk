@@ -30,7 +30,7 @@ TSANBIN   := $(TSANOBJ)/bin
 # copy of the snapshot, for one); as calls they go through TSan's
 # interceptors.
 TSANFLAGS := -fsanitize=thread -fno-omit-frame-pointer -fno-builtin-memcpy -fno-builtin-memmove \
-             -fno-builtin-memset
+             -fno-builtin-memset -DMODICAS_STATE_CHECKS=1
 
 TSAN_UNIT_SRC ?= tests/unit/test_executive_pace.cpp tests/unit/test_executive_realtime.cpp \
                  tests/unit/test_spsc.cpp

@@ -55,7 +55,7 @@ void tcl_rob_off(tcl_rob *r)
 {
     r->sub = ROB_OFF;
     r->next = ROB_OFF;
-    r->has_pending = 0;
+    r->pending_mode = ROB_PENDING_NONE;
     r->active_seq = 0;
     r->active_wait = 0;
     memset(r->qd_prev, 0, sizeof(r->qd_prev));
@@ -72,7 +72,7 @@ uint32_t tcl_rob_ramp(tcl_rob *r)
     uint32_t seq = r->active_wait ? r->active_seq : 0;
     r->active_seq = 0;
     r->active_wait = 0;
-    r->has_pending = 0;
+    r->pending_mode = ROB_PENDING_NONE;
     if (r->sub == ROB_OFF) {
         r->stopped = 1;
         return seq;
@@ -107,21 +107,32 @@ static void cvel_cmd_of(const command *c, cvel_cmd *cc)
     cc->frame = c->u.cvel.frame == CMD_FRAME_TCP ? CVEL_FRAME_TCP : CVEL_FRAME_BASE;
 }
 
+/* ctl -> ctl: a command for the controller that is active (and nothing
+ * else pending) re-plans it in place at the start of the next exec. */
+static void update_in_place(tcl_rob *r, const command *c)
+{
+    r->pending = *c;
+    r->pending_mode = ROB_PENDING_IN_PLACE;
+}
+
+/* any -> INIT: another controller (or a second command within one cycle)
+ * starts through one INIT cycle. */
+static void switch_via_init(tcl_rob *r, const command *c, rob_substate want)
+{
+    r->pending = *c;
+    r->pending_mode = ROB_PENDING_SWITCH;
+    r->next = want;
+    r->sub = ROB_INIT;
+}
+
 void tcl_rob_request(tcl_rob *r, const command *c)
 {
     rob_substate want = substate_of(c->kind);
     r->stopped = 0;
-    if (want == r->sub && !r->has_pending) {
-        /* Same controller: update in place, no INIT pass. Handled at the next
-         * exec through `pending` with `in_place`. */
-        r->pending = *c;
-        r->has_pending = 2;
-        return;
-    }
-    r->pending = *c;
-    r->has_pending = 1;
-    r->next = want;
-    r->sub = ROB_INIT;
+    if (want == r->sub && r->pending_mode == ROB_PENDING_NONE)
+        update_in_place(r, c);
+    else
+        switch_via_init(r, c, want);
 }
 
 int tcl_rob_gvf_accel_limit(const ctl_params *p, const double qd_prev[6], double qd[6])
@@ -259,7 +270,7 @@ static void start_pending(tcl_rob *r, const ctl_joint_state *js, double t, int i
     r->active_seq = c->seq;
     r->active_wait = c->wait;
     r->active_kind = (uint8_t)c->kind;
-    r->has_pending = 0;
+    r->pending_mode = ROB_PENDING_NONE;
     r->task_done = 0;
 }
 
@@ -269,140 +280,222 @@ int tcl_rob_standing(const tcl_rob *r)
            ((r->sub == ROB_PTP || r->sub == ROB_LIN) && r->task_done);
 }
 
-uint32_t tcl_rob_exec(tcl_rob *r, const ctl_joint_state *js, const pa10_fk *fk,
-                      double t, double qd_out[6], uint32_t *done_seq, uint8_t *done_kind)
+/* INIT -> next: the transition cycle. Starts the pending controller (if
+ * any) from the measured state and holds the previous command for this one
+ * cycle (the safety layer's acceleration limit makes the hand-over smooth). */
+static void init_pass(tcl_rob *r, const ctl_joint_state *js, double t, double qd[6])
 {
-    double qd[6] = { 0 };
-    int done = 0;
-    *done_seq = 0;
-    *done_kind = 0;
+    if (r->pending_mode != ROB_PENDING_NONE)
+        start_pending(r, js, t, 0);
+    if (r->next == ROB_HOLD)
+        memcpy(r->hold_q, js->q, sizeof(r->hold_q));
+    r->sub = r->next;
+    memcpy(qd, r->qd_prev, 6 * sizeof(double));
+}
 
-    if (r->has_pending == 2) {
-        start_pending(r, js, t, 1);
-    } else if (r->sub == ROB_INIT) {
-        /* The transition sub-state: start the next controller from the
-         * measured state, hold the previous command for this one cycle. */
-        if (r->has_pending)
-            start_pending(r, js, t, 0);
-        if (r->next == ROB_HOLD)
-            memcpy(r->hold_q, js->q, sizeof(r->hold_q));
-        r->sub = r->next;
-        memcpy(qd, r->qd_prev, sizeof(qd));
-        goto filter;
-    }
+/* HOLD: position hold where the hold began, a P loop against drift. */
+static void step_hold(const tcl_rob *r, const ctl_joint_state *js, double qd[6])
+{
+    for (int i = 0; i < 6; i++)
+        qd[i] = r->hold_kp * (r->hold_q[i] - js->q[i]);
+}
 
-    switch (r->sub) {
-    case ROB_OFF:
-        memset(qd_out, 0, 6 * sizeof(double));
-        return 0;
-    case ROB_HOLD:
-        /* Position hold where the hold began: a P loop against drift. */
+/* GVF released (or overloaded): first brake all joints together (the
+ * velocity keeps its direction, so the TCP stays on the fixture to first
+ * order, instead of each joint stopping at its own rate), then hold the
+ * joints where the arm stopped. A zero set point alone would let the
+ * drives' integrators unwind the hand's last push into a drift (plant.md).
+ * Where it stopped is where the ramp's COMMANDS take it from the pose at
+ * the release (hold_q follows them), not where the arm is measured when the
+ * ramp ends: a hand that lets go of a push lets the drives' stored
+ * counter-torque spring the arm the other way within milliseconds (1.7 mm
+ * for 50 N across the demo's pose, docs/fixtures.md "A sudden push"), and a
+ * hold taken from that pose kept the tool off the fixture by what it had
+ * sprung during the ramp (0.17 mm). */
+static void gvf_release(tcl_rob *r, const ctl_joint_state *js, double qd[6])
+{
+    if (!r->gvf_holding) {
+        if (!r->gvf_ramping) {
+            /* the pose of the last guided cycle: the release is seen one
+             * cycle after the hand let go, and the arm has sprung for that
+             * cycle already */
+            memcpy(r->hold_q, r->gvf_guided ? r->gvf_q_guided : js->q, sizeof(r->hold_q));
+            r->gvf_ramping = 1;
+        }
+        int stopped = safety_ramp_to_zero(&r->p, r->qd_prev, qd);
         for (int i = 0; i < 6; i++)
-            qd[i] = r->hold_kp * (r->hold_q[i] - js->q[i]);
-        break;
-    case ROB_JVEL:
-        jvel_step(&r->jvel, &r->p, js, t - r->t_start, qd, &done);
-        break;
-    case ROB_CVEL:
-        cvel_step(&r->cvel, &r->p, js, t - r->t_start, qd, &done);
-        break;
-    case ROB_PTP:
-        ptp_step(&r->ptp, &r->p, js, t - r->t_start, qd, &done);
-        break;
-    case ROB_LIN:
-        lin_step(&r->lin, &r->p, js, t - r->t_start, qd, &done);
-        break;
-    case ROB_GVF: {
-        /* Guidance moves the arm only with a valid wrench; a sensor that
-         * tares or failed holds the arm (its fault is raised by HPL-FTS). */
-        static const double zero[6] = { 0 };
-        int rc = gvf_step(&r->gvf, &r->p, &r->gp, js, fk, r->wrench_valid ? r->wrench : zero,
-                          r->wrench_valid ? r->switches : 0u, t - r->t_start, qd, &r->ginfo);
-        if (rc != CTL_OK) {
-            /* non-finite wrench or state, inverse refused: end guidance
-             * into hold, the cause kept for the runtime */
-            r->gvf_error = rc;
-            memset(qd, 0, sizeof(qd));
-            tcl_rob_ramp(r);
-        } else if (r->ginfo.flags & (GVF_I_HOLD | GVF_I_OVERLOAD)) {
-            /* Let go (or overload): first brake all joints together (the
-             * velocity keeps its direction, so the TCP stays on the fixture
-             * to first order, instead of each joint stopping at its own
-             * rate), then hold the joints where the arm stopped. A zero set
-             * point alone would let the drives' integrators unwind the
-             * hand's last push into a drift (plant.md).
-             * Where it stopped is where the ramp's COMMANDS take it from
-             * the pose at the release (hold_q follows them), not where the
-             * arm is measured when the ramp ends: a hand that lets go of a
-             * push lets the drives' stored counter-torque spring the arm
-             * the other way within milliseconds (1.7 mm for 50 N across
-             * the demo's pose, docs/fixtures.md "A sudden push"), and a
-             * hold taken from that pose kept the tool off the fixture by
-             * what it had sprung during the ramp (0.17 mm). */
-            if (!r->gvf_holding) {
-                if (!r->gvf_ramping) {
-                    /* the pose of the last guided cycle: the release is
-                     * seen one cycle after the hand let go, and the arm has
-                     * sprung for that cycle already */
-                    memcpy(r->hold_q, r->gvf_guided ? r->gvf_q_guided : js->q,
-                           sizeof(r->hold_q));
-                    r->gvf_ramping = 1;
-                }
-                int stopped = safety_ramp_to_zero(&r->p, r->qd_prev, qd);
-                for (int i = 0; i < 6; i++)
-                    r->hold_q[i] += qd[i] * r->p.dt;
-                if (stopped) {
-                    r->gvf_holding = 1;
-                    r->gvf_ramping = 0;
-                }
-            }
-            if (r->gvf_holding)
-                for (int i = 0; i < 6; i++)
-                    qd[i] = r->hold_kp * (r->hold_q[i] - js->q[i]);
-        } else {
-            r->gvf_holding = 0;
+            r->hold_q[i] += qd[i] * r->p.dt;
+        if (stopped) {
+            r->gvf_holding = 1;
             r->gvf_ramping = 0;
-            memcpy(r->gvf_q_guided, js->q, sizeof(r->gvf_q_guided));
-            r->gvf_guided = 1;
-            /* The admittance law has no inertia: a push can ask for a step
-             * in velocity (tcl_rob_gvf_accel_limit). */
-            tcl_rob_gvf_accel_limit(&r->p, r->qd_prev, qd);
         }
-        break;
     }
-    case ROB_RAMP:
-        if (safety_ramp_to_zero(&r->p, r->qd_prev, qd)) {
-            r->stopped = 1;
-            r->sub = ROB_INIT;
-            r->next = ROB_HOLD;
-        }
-        break;
-    default:
-        break;
+    if (r->gvf_holding)
+        step_hold(r, js, qd);
+}
+
+/* GVF: guidance moves the arm only with a valid wrench; a sensor that tares
+ * or failed holds the arm (its fault is raised by HPL-FTS). */
+static void step_gvf(tcl_rob *r, const ctl_joint_state *js, const pa10_fk *fk, double t,
+                     double qd[6])
+{
+    static const double zero[6] = { 0 };
+    int rc = gvf_step(&r->gvf, &r->p, &r->gp, js, fk, r->wrench_valid ? r->wrench : zero,
+                      r->wrench_valid ? r->switches : 0u, t - r->t_start, qd, &r->ginfo);
+    if (rc != CTL_OK) {
+        /* non-finite wrench or state, inverse refused: end guidance into
+         * hold, the cause kept for the runtime */
+        r->gvf_error = rc;
+        memset(qd, 0, 6 * sizeof(double));
+        tcl_rob_ramp(r);
+    } else if (r->ginfo.flags & (GVF_I_HOLD | GVF_I_OVERLOAD)) {
+        gvf_release(r, js, qd);
+    } else {
+        r->gvf_holding = 0;
+        r->gvf_ramping = 0;
+        memcpy(r->gvf_q_guided, js->q, sizeof(r->gvf_q_guided));
+        r->gvf_guided = 1;
+        /* The admittance law has no inertia: a push can ask for a step in
+         * velocity (tcl_rob_gvf_accel_limit). */
+        tcl_rob_gvf_accel_limit(&r->p, r->qd_prev, qd);
     }
-    if (done && (r->sub == ROB_PTP || r->sub == ROB_LIN))
+}
+
+/* RAMP -> INIT -> HOLD: the ramp has brought the arm to a stand. */
+static void step_ramp(tcl_rob *r, double qd[6])
+{
+    if (safety_ramp_to_zero(&r->p, r->qd_prev, qd)) {
+        r->stopped = 1;
+        r->sub = ROB_INIT;
+        r->next = ROB_HOLD;
+    }
+}
+
+/* A controller that reports its task done: PTP and LIN keep holding their
+ * target until the next command (the target is where a hold would start);
+ * a waited task gets its TSK-DONE through *done_seq. */
+static void note_done(tcl_rob *r, uint32_t *done_seq, uint8_t *done_kind)
+{
+    if (r->sub == ROB_PTP || r->sub == ROB_LIN)
         r->task_done = 1;
-    if (done && r->active_seq) {
+    if (r->active_seq) {
         if (r->active_wait) {
             *done_seq = r->active_seq;
             *done_kind = r->active_kind;
         }
         r->active_seq = 0;
         r->active_wait = 0;
-        if (r->sub == ROB_PTP || r->sub == ROB_LIN) {
-            /* Task done: keep the controller (it holds the target) until the
-             * next command; the target is where a hold would start. */
-        }
     }
+}
 
-filter:;
-    /* The cooperative TCP speed limit applies in guidance only (safety.h). */
+/* One cycle of the active sub-state (not OFF, not INIT). */
+static void step_substate(tcl_rob *r, const ctl_joint_state *js, const pa10_fk *fk, double t,
+                          double qd[6], uint32_t *done_seq, uint8_t *done_kind)
+{
+    int done = 0;
+    const double tc = t - r->t_start; /* controller time */
+    switch (r->sub) {
+    case ROB_HOLD: step_hold(r, js, qd); break;
+    case ROB_JVEL: jvel_step(&r->jvel, &r->p, js, tc, qd, &done); break;
+    case ROB_CVEL: cvel_step(&r->cvel, &r->p, js, tc, qd, &done); break;
+    case ROB_PTP: ptp_step(&r->ptp, &r->p, js, tc, qd, &done); break;
+    case ROB_LIN: lin_step(&r->lin, &r->p, js, tc, qd, &done); break;
+    case ROB_GVF: step_gvf(r, js, fk, t, qd); break;
+    case ROB_RAMP: step_ramp(r, qd); break;
+    case ROB_OFF:
+    case ROB_INIT:
+    case ROB_TRK:
+    case ROB__COUNT:
+        break; /* TRK: no controller in this build, zero */
+    }
+    if (done)
+        note_done(r, done_seq, done_kind);
+}
+
+/* Every output through the safety layer; the cooperative TCP speed limit
+ * applies in guidance only (safety.h). */
+static uint32_t filter_output(tcl_rob *r, const ctl_joint_state *js, double qd[6],
+                              double qd_out[6])
+{
     safety_set_tcp_limit(&r->safety, r->sub == ROB_GVF ? r->p.v_max_coop : 0.0);
     uint32_t flags = 0;
     safety_filter(&r->safety, &r->p, js, qd, qd_out, &flags);
     memcpy(r->qd_prev, qd_out, sizeof(r->qd_prev));
     r->safety_flags = flags;
     return flags;
+}
+
+uint32_t tcl_rob_exec(tcl_rob *r, const ctl_joint_state *js, const pa10_fk *fk,
+                      double t, double qd_out[6], uint32_t *done_seq, uint8_t *done_kind)
+{
+    double qd[6] = { 0 };
+    *done_seq = 0;
+    *done_kind = 0;
+
+    if (r->sub == ROB_OFF) {
+        /* servos off: no controller, no safety state to advance */
+        memset(qd_out, 0, 6 * sizeof(double));
+        return 0;
+    }
+    if (r->sub == ROB_INIT) {
+        init_pass(r, js, t, qd);
+    } else {
+        if (r->pending_mode == ROB_PENDING_IN_PLACE)
+            start_pending(r, js, t, 1);
+        step_substate(r, js, fk, t, qd, done_seq, done_kind);
+    }
+    return filter_output(r, js, qd, qd_out);
+}
+
+const char *rob_invariant_name(int inv)
+{
+    switch ((rob_invariant)inv) {
+    case ROB_INV_OK: return "ok";
+    case ROB_INV_SUB_RANGE: return "TCL-ROB sub-state out of range";
+    case ROB_INV_NEXT_RANGE: return "TCL-ROB next sub-state out of range (or INIT)";
+    case ROB_INV_PENDING_RANGE: return "TCL-ROB pending_mode out of range";
+    case ROB_INV_SWITCH_NOT_IN_INIT:
+        return "TCL-ROB: a switch pending outside INIT, or to another controller than its command's";
+    case ROB_INV_IN_PLACE_OTHER_SUB:
+        return "TCL-ROB: an in-place update pending for a controller that is not active";
+    case ROB_INV_INIT_WITHOUT_TARGET: return "TCL-ROB: INIT with nothing pending leads elsewhere than HOLD";
+    case ROB_INV_OFF_NOT_CLEAR: return "TCL-ROB: OFF with a command pending, a task active or a set point";
+    case ROB_INV_RAMP_STOPPED: return "TCL-ROB: RAMP marked stopped";
+    case ROB_INV_GVF_HOLD_AND_RAMP: return "TCL-ROB: guidance holding and braking at once";
+    case ROB_INV__END: break;
+    }
+    return "?";
+}
+
+int tcl_rob_check(const tcl_rob *r)
+{
+    /* read as ints: a corrupted value need not be one of the enum's */
+    const int sub = (int)r->sub, next = (int)r->next, pm = (int)r->pending_mode;
+    if (sub < 0 || sub >= ROB__COUNT)
+        return ROB_INV_SUB_RANGE;
+    if (next < 0 || next >= ROB__COUNT || next == ROB_INIT)
+        return ROB_INV_NEXT_RANGE;
+    if (pm < ROB_PENDING_NONE || pm > ROB_PENDING_IN_PLACE)
+        return ROB_INV_PENDING_RANGE;
+    if (pm == ROB_PENDING_SWITCH &&
+        (sub != ROB_INIT || next != (int)substate_of(r->pending.kind)))
+        return ROB_INV_SWITCH_NOT_IN_INIT;
+    if (pm == ROB_PENDING_IN_PLACE && sub != (int)substate_of(r->pending.kind))
+        return ROB_INV_IN_PLACE_OTHER_SUB;
+    if (sub == ROB_INIT && pm == ROB_PENDING_NONE && next != ROB_HOLD)
+        return ROB_INV_INIT_WITHOUT_TARGET;
+    if (sub == ROB_OFF) {
+        if (pm != ROB_PENDING_NONE || r->active_seq || r->active_wait)
+            return ROB_INV_OFF_NOT_CLEAR;
+        for (int i = 0; i < 6; i++)
+            if (r->qd_prev[i] != 0.0)
+                return ROB_INV_OFF_NOT_CLEAR;
+    }
+    if (sub == ROB_RAMP && r->stopped)
+        return ROB_INV_RAMP_STOPPED;
+    if (r->gvf_holding && r->gvf_ramping)
+        return ROB_INV_GVF_HOLD_AND_RAMP;
+    return ROB_INV_OK;
 }
 
 void tcl_rob_reference(const tcl_rob *r, double t, const double q[6], const double tcp[3],

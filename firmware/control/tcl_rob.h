@@ -2,10 +2,18 @@
  * tcl_rob.h - TCL-ROB, the time-critical robot task loop (thesis 4.3.3,
  * 4.5), with its sub-states and its state manager (4.3.4).
  *
- * Sub-states and how they switch:
+ * Sub-states and how they switch (the function behind each arrow):
  *
- *            request(cmd) / ramp()
- *   any ----------------------------> INIT ---> HOLD | JVEL | CVEL | PTP | LIN | RAMP
+ *          tcl_rob_request(cmd for another controller): switch_via_init
+ *   HOLD | ctl --------------------------------------------> INIT (pending SWITCH)
+ *   INIT ------ init_pass (tcl_rob_exec) -----------------> next = HOLD | JVEL | CVEL
+ *                                                                  | PTP | LIN | GVF
+ *   ctl ------- tcl_rob_request(cmd for ctl): update_in_place -> ctl (pending IN_PLACE,
+ *                                                              re-planned next exec)
+ *   any but OFF -- tcl_rob_ramp() (ABORT, STOP, EXIT, faults) --> RAMP
+ *   RAMP ------ ramp_finished (arm stands) ---------------> INIT -> HOLD
+ *   any ------- tcl_rob_off() (servos off) ---------------> OFF;  tcl_rob_init() -> HOLD
+ *   (ctl: one of the controllers JVEL, CVEL, PTP, LIN, GVF)
  *
  *   - Every switch between different sub-states passes through INIT for one
  *     cycle: INIT starts the new controller from the measured state and
@@ -59,13 +67,40 @@ typedef enum {
     ROB__COUNT
 } rob_substate;
 
+/* What the state manager holds for the next tcl_rob_exec() (the field
+ * pending_mode; `pending` is the command itself). */
+typedef enum {
+    ROB_PENDING_NONE = 0,       /* nothing waits */
+    ROB_PENDING_SWITCH = 1,     /* a command for another controller: sub is INIT, and
+                                   the INIT cycle starts it (sub becomes next) */
+    ROB_PENDING_IN_PLACE = 2,   /* a command for the active controller: it re-plans in
+                                   place at the start of the next cycle, no INIT pass */
+} rob_pending;
+
+/* The sub-state invariants tcl_rob_check() tests (0: all hold). Values from
+ * 100 up, so that runtime_check_state() (core/runtime_check.h) can return
+ * either its own or these in one int. */
+typedef enum {
+    ROB_INV_OK = 0,
+    ROB_INV_SUB_RANGE = 100,        /* sub is a rob_substate */
+    ROB_INV_NEXT_RANGE,             /* next is a rob_substate other than INIT */
+    ROB_INV_PENDING_RANGE,          /* pending_mode is a rob_pending */
+    ROB_INV_SWITCH_NOT_IN_INIT,     /* PENDING_SWITCH only in INIT, next = the command's */
+    ROB_INV_IN_PLACE_OTHER_SUB,     /* PENDING_IN_PLACE only for the active controller */
+    ROB_INV_INIT_WITHOUT_TARGET,    /* INIT with nothing pending leads to HOLD (after RAMP) */
+    ROB_INV_OFF_NOT_CLEAR,          /* OFF: nothing pending, no active task, qd_prev zero */
+    ROB_INV_RAMP_STOPPED,           /* RAMP is never `stopped` (it leaves RAMP when it is) */
+    ROB_INV_GVF_HOLD_AND_RAMP,      /* guidance holds or brakes, never both */
+    ROB_INV__END
+} rob_invariant;
+
 typedef struct {
     ctl_params p;
     double hold_kp;                 /* position hold gain [1/s] */
     rob_substate sub;
     rob_substate next;              /* where INIT leads */
-    command pending;                /* the command INIT starts */
-    uint8_t has_pending;
+    command pending;                /* the command the next exec starts (pending_mode) */
+    rob_pending pending_mode;
     uint32_t active_seq;            /* command the running controller serves */
     uint8_t active_wait;            /* its host waits for TSK-DONE */
     uint8_t active_kind;            /* its cmd_kind */
@@ -130,6 +165,13 @@ void tcl_rob_reference(const tcl_rob *r, double t, const double q[6], const doub
                        double q_ref[6], double tcp_ref[3]);
 
 const char *rob_substate_name(rob_substate s);
+
+/* The sub-state invariants (rob_invariant; SQLite's assert_pager_state()
+ * style): ROB_INV_OK, or the first that does not hold. Read-only, no side
+ * effects; runtime_check_state() calls it in every state. */
+int tcl_rob_check(const tcl_rob *r);
+/* Its name, for a report ("?" for an unknown value). */
+const char *rob_invariant_name(int inv);
 
 /*
  * GVF's acceleration limit (used by tcl_rob_exec in guidance; exported for

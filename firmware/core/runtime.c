@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "core/flagnames.h"
+#include "core/runtime_check.h"
 #include "core/runtime_params.h"
 #include "fts/hpl_fts_config.h"
 
@@ -534,190 +535,228 @@ static int moving(const modicas_runtime *rt)
     return rt->rob.sub != ROB_HOLD && rt->rob.sub != ROB_OFF;
 }
 
-/* The cycle takes one command (step 5 of the cycle). The parser checked it
- * against the state it saw; the state may have changed since (a fault), so
- * the state is checked again here. */
-static void take_command(modicas_runtime *rt, const command *c)
+/* One function per transition of the state machine (runtime.h's diagram)
+ * and per command the cycle carries out. The gates in take_command() ran
+ * before: the state takes the command (cmd_allowed), the host owns the
+ * target, the running state is not ending. */
+
+/* CONFIGURATION | WAIT -> WAIT: the host's configuration; it owns the target. */
+static void cmd_init(modicas_runtime *rt, const command *c)
 {
-    /* Not a host's command: the comm side (firmware/comm/comm_dds.c) found
-     * that the owning host's DDS liveliness lease expired. In RUNNING that
-     * is a fault (motion ramps to zero, then WAIT with the brakes on);
-     * elsewhere nothing moves, and the owner stays, so the same host may
-     * come back. No acknowledgement of its own (raise_fault tells hosts). */
-    if (c->kind == CMD_INTERNAL_HOST_LOST) {
-        if (rt->state == SYS_RUNNING && rt->owner && c->host == rt->owner &&
-            !(rt->faults & FAULT_HOST_LOST))
-            raise_fault(rt, FAULT_HOST_LOST, "the commanding host was lost (liveliness lease)");
+    apply_config(rt, c);
+    rt->owner = c->host;
+    rt->state = SYS_WAIT;
+    post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
+    post_ack(rt, ACK_INIT_DONE, c, ERR_NONE, NULL);
+}
+
+/* WAIT -> RUNNING: no latched fault, no emergency release; the task manager
+ * starts the loops, servos on, brakes applied. */
+static void cmd_start(modicas_runtime *rt, const command *c)
+{
+    if (rt->faults) {
+        char why[96];
+        snprintf(why, sizeof(why), "a fault is latched (%.60s): RESET first", rt->fault_reason);
+        post_ack(rt, ACK_CMD_FAIL, c, ERR_FAULT_ACTIVE, why);
         return;
     }
-    /* Not a host's command either: the comm supervisor (firmware/comm/
-     * comm_proc.c) found the comm process dead or stalled. Latched in every
-     * state, because the hosts lost their way in; in RUNNING motion ramps
-     * to zero and the brakes close, as for a lost host. */
-    if (c->kind == CMD_INTERNAL_COMM_LOST) {
-        if (rt->state != SYS_EXIT && !(rt->faults & FAULT_COMM_LOST))
-            raise_fault(rt, FAULT_COMM_LOST,
-                        "the comm process (DDS, command parser) died or stalled");
+    if (rt->emergency) {
+        post_ack(rt, ACK_CMD_FAIL, c, ERR_BRAKES,
+                 "brakes released in emergency mode: UNLOCK lock before START");
         return;
     }
-    rt->last_seq = c->seq;
+    /* START with a configuration (the MDL's START_CFG): its task loops. */
+    if (c->instance == CMD_INST_START_CFG)
+        apply_config(rt, c);
+    char why[96] = "";
+    if (tasks_start(rt, why, sizeof(why)) != 0) {
+        post_ack(rt, ACK_CMD_FAIL, c, ERR_HAL, why);
+        return;
+    }
+    memset(rt->brake_release, 0, sizeof(rt->brake_release));
+    rt->state = SYS_RUNNING;
+    post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
+}
+
+/* RUNNING -> (ramp) -> WAIT: leave_running() once the arm stands. A task
+ * the host waits for ends here too: its TSK-DONE says so (before, STOP and
+ * EXIT dropped it and the host waited forever; found by the soak). */
+static void cmd_stop(modicas_runtime *rt, const command *c)
+{
+    cmd_kind kind = (cmd_kind)rt->rob.active_kind;
+    rt->stop_requested = 1;
+    uint32_t seq = tcl_rob_ramp(&rt->rob);
+    post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
+    post_task_ended(rt, seq, kind, "stopped (STOP)");
+}
+
+/* RUNNING -> (ramp) -> EXIT; CONFIGURATION | WAIT -> EXIT at once. */
+static void cmd_exit(modicas_runtime *rt, const command *c)
+{
+    cmd_kind kind = (cmd_kind)rt->rob.active_kind;
+    uint32_t seq = 0;
+    rt->exit_requested = 1;
+    if (rt->state == SYS_RUNNING) {
+        rt->stop_requested = 1;
+        seq = tcl_rob_ramp(&rt->rob);
+    } else {
+        rt->state = SYS_EXIT;
+    }
+    post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
+    post_task_ended(rt, seq, kind, "stopped (EXIT)");
+}
+
+/* RUNNING: the motion ramps to zero, then holds; RUNNING stays. */
+static void cmd_abort(modicas_runtime *rt, const command *c)
+{
+    uint32_t seq = rt->rob.active_wait ? rt->rob.active_seq : 0;
+    cmd_kind kind = (cmd_kind)rt->rob.active_kind;
+    tcl_rob_ramp(&rt->rob);
+    post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
+    post_task_ended(rt, seq, kind, "aborted");
+}
+
+/* WAIT: clears a latched recoverable fault (if the drives report none). */
+static void cmd_reset(modicas_runtime *rt, const command *c)
+{
+    int rc = hal_robot_clear_fault(rt->hal);
+    if (rc != HAL_OK && rc != HAL_ENOTSUP) {
+        post_ack(rt, ACK_CMD_FAIL, c, ERR_HAL, hal_strerror(rc));
+        return;
+    }
+    if (rt->faults & FAULT_FATAL) {
+        post_ack(rt, ACK_CMD_FAIL, c, ERR_FAULT_ACTIVE, "the fault is not recoverable");
+        return;
+    }
+    rt->faults = 0;
+    rt->fault_reason[0] = '\0';
+    safety_reset(&rt->rob.safety);
+    post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
+}
+
+/* WAIT: the emergency mode (brakes released, servos off, 4.3.1) on or off.
+ * RUNNING: brakes released or applied; applying one needs the arm at rest;
+ * TCL-ROB then holds where the brakes let go. */
+static void cmd_unlock(modicas_runtime *rt, const command *c)
+{
+    int applying = 0;
+    for (int i = 0; i < 6; i++)
+        if (rt->brake_release[i] && !c->u.unlock.release[i])
+            applying = 1;
+    if (rt->state == SYS_RUNNING && applying && moving(rt)) {
+        post_ack(rt, ACK_CMD_FAIL, c, ERR_WRONG_STATE,
+                 "UNLOCK: stop the motion (ABORT) before applying brakes");
+        return;
+    }
+    memcpy(rt->brake_release, c->u.unlock.release, sizeof(rt->brake_release));
+    if (rt->state == SYS_WAIT)
+        rt->emergency = brake_mask(rt) != 0;
+    else if (rt->state == SYS_RUNNING)
+        tcl_rob_init(&rt->rob, &rt->rob.p, rt->cfg.hold_kp, rt->robot.q);
+    post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
+}
+
+/* RUNNING: JVEL, CVEL, PTP, LIN, GVF to TCL-ROB's state manager, with every
+ * brake released; a task the host waited for that this one replaces ends
+ * with TSK-DONE (SUPERSEDED). */
+static void cmd_motion(modicas_runtime *rt, const command *c)
+{
+    if (!brakes_all_released(rt)) {
+        post_ack(rt, ACK_CMD_FAIL, c, ERR_BRAKES, "motion needs every brake released (UNLOCK)");
+        return;
+    }
+    if (rt->rob.active_wait && rt->rob.active_seq && rt->rob.active_seq != c->seq)
+        post_task_ended(rt, rt->rob.active_seq, (cmd_kind)rt->rob.active_kind,
+                        "replaced by a newer command");
+    tcl_rob_request(&rt->rob, c);
+    post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
+}
+
+static void cmd_trk(modicas_runtime *rt, const command *c)
+{
+    post_ack(rt, ACK_CMD_FAIL, c, ERR_NOT_AVAILABLE, "not available in this build");
+}
+
+/* The comm side (firmware/comm/comm_dds.c) found that the owning host's DDS
+ * liveliness lease expired. In RUNNING that is a fault (motion ramps to
+ * zero, then WAIT with the brakes on); elsewhere nothing moves, and the
+ * owner stays, so the same host may come back. No acknowledgement of its
+ * own (raise_fault tells hosts). */
+static void on_host_lost(modicas_runtime *rt, const command *c)
+{
+    if (rt->state == SYS_RUNNING && rt->owner && c->host == rt->owner &&
+        !(rt->faults & FAULT_HOST_LOST))
+        raise_fault(rt, FAULT_HOST_LOST, "the commanding host was lost (liveliness lease)");
+}
+
+/* The comm supervisor (firmware/comm/comm_proc.c) found the comm process
+ * dead or stalled. Latched in every state, because the hosts lost their way
+ * in; in RUNNING motion ramps to zero and the brakes close, as for a lost
+ * host. */
+static void on_comm_lost(modicas_runtime *rt)
+{
+    if (rt->state != SYS_EXIT && !(rt->faults & FAULT_COMM_LOST))
+        raise_fault(rt, FAULT_COMM_LOST, "the comm process (DDS, command parser) died or stalled");
+}
+
+/* The gates every host command passes, in this order: the state takes it
+ * (Fig. 4.6), the host owns the target (GET: anyone), the running state is
+ * not ending (GET, EXIT: still taken). 1: take it; 0: refused (acked). */
+static int command_admitted(modicas_runtime *rt, const command *c)
+{
     if (!cmd_allowed(rt->state, c->kind)) {
         char why[96];
         snprintf(why, sizeof(why), "%s is not accepted in state %s", cmd_name(c->kind),
                  sys_state_name(rt->state));
         post_ack(rt, ACK_CMD_FAIL, c, ERR_WRONG_STATE, why);
-        return;
+        return 0;
     }
     if (rt->owner && c->host != rt->owner && c->kind != CMD_GET) {
         post_ack(rt, ACK_CMD_FAIL, c, ERR_NOT_OWNER, "another host initialised this target");
-        return;
+        return 0;
     }
     if ((rt->stop_requested || rt->exit_requested) && c->kind != CMD_GET &&
         c->kind != CMD_EXIT) {
         post_ack(rt, ACK_CMD_FAIL, c, ERR_WRONG_STATE, "the running state is ending");
+        return 0;
+    }
+    return 1;
+}
+
+typedef void (*command_fn)(modicas_runtime *rt, const command *c);
+
+/* Who carries out each command of Table 4.1 (NULL: none; never admitted,
+ * cmd_allowed() refuses it in every state). */
+static const command_fn command_table[CMD__COUNT] = {
+    [CMD_ABORT] = cmd_abort, [CMD_CVEL] = cmd_motion, [CMD_EXIT] = cmd_exit,
+    [CMD_GET] = do_get,      [CMD_GVF] = cmd_motion,  [CMD_INIT] = cmd_init,
+    [CMD_JVEL] = cmd_motion, [CMD_LIN] = cmd_motion,  [CMD_PTP] = cmd_motion,
+    [CMD_RESET] = cmd_reset, [CMD_SET] = do_set,      [CMD_START] = cmd_start,
+    [CMD_STOP] = cmd_stop,   [CMD_TRK] = cmd_trk,     [CMD_UNLOCK] = cmd_unlock,
+};
+
+/* The cycle takes one command (step 5 of the cycle). The parser checked it
+ * against the state it saw; the state may have changed since (a fault), so
+ * the state is checked again here. */
+static void take_command(modicas_runtime *rt, const command *c)
+{
+    /* Not a host's command: the comm side's signals, through the same queue. */
+    if (c->kind == CMD_INTERNAL_HOST_LOST) {
+        on_host_lost(rt, c);
         return;
     }
-    switch (c->kind) {
-    case CMD_INIT:
-        apply_config(rt, c);
-        rt->owner = c->host;
-        rt->state = SYS_WAIT;
-        post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
-        post_ack(rt, ACK_INIT_DONE, c, ERR_NONE, NULL);
-        return;
-    case CMD_START: {
-        if (rt->faults) {
-            char why[96];
-            snprintf(why, sizeof(why), "a fault is latched (%.60s): RESET first", rt->fault_reason);
-            post_ack(rt, ACK_CMD_FAIL, c, ERR_FAULT_ACTIVE, why);
-            return;
-        }
-        if (rt->emergency) {
-            post_ack(rt, ACK_CMD_FAIL, c, ERR_BRAKES,
-                     "brakes released in emergency mode: UNLOCK lock before START");
-            return;
-        }
-        /* START with a configuration (the MDL's START_CFG): its task loops. */
-        if (c->instance == CMD_INST_START_CFG)
-            apply_config(rt, c);
-        char why[96] = "";
-        if (tasks_start(rt, why, sizeof(why)) != 0) {
-            post_ack(rt, ACK_CMD_FAIL, c, ERR_HAL, why);
-            return;
-        }
-        memset(rt->brake_release, 0, sizeof(rt->brake_release));
-        rt->state = SYS_RUNNING;
-        post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
+    if (c->kind == CMD_INTERNAL_COMM_LOST) {
+        on_comm_lost(rt);
         return;
     }
-    case CMD_STOP: {
-        /* A task the host waits for ends here too: its TSK-DONE says so
-         * (before, STOP and EXIT dropped it and the host waited forever;
-         * found by the soak). */
-        cmd_kind kind = (cmd_kind)rt->rob.active_kind;
-        rt->stop_requested = 1;
-        uint32_t seq = tcl_rob_ramp(&rt->rob);
-        post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
-        post_task_ended(rt, seq, kind, "stopped (STOP)");
+    rt->last_seq = c->seq;
+    if (!command_admitted(rt, c))
         return;
-    }
-    case CMD_EXIT: {
-        cmd_kind kind = (cmd_kind)rt->rob.active_kind;
-        uint32_t seq = 0;
-        rt->exit_requested = 1;
-        if (rt->state == SYS_RUNNING) {
-            rt->stop_requested = 1;
-            seq = tcl_rob_ramp(&rt->rob);
-        } else {
-            rt->state = SYS_EXIT;
-        }
-        post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
-        post_task_ended(rt, seq, kind, "stopped (EXIT)");
-        return;
-    }
-    case CMD_ABORT: {
-        uint32_t seq = rt->rob.active_wait ? rt->rob.active_seq : 0;
-        cmd_kind kind = (cmd_kind)rt->rob.active_kind;
-        tcl_rob_ramp(&rt->rob);
-        post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
-        if (seq) {
-            command t;
-            memset(&t, 0, sizeof(t));
-            t.seq = seq;
-            t.kind = kind;
-            post_ack(rt, ACK_TSK_DONE, &t, ERR_SUPERSEDED, "aborted");
-        }
-        return;
-    }
-    case CMD_RESET: {
-        int rc = hal_robot_clear_fault(rt->hal);
-        if (rc != HAL_OK && rc != HAL_ENOTSUP) {
-            post_ack(rt, ACK_CMD_FAIL, c, ERR_HAL, hal_strerror(rc));
-            return;
-        }
-        if (rt->faults & FAULT_FATAL) {
-            post_ack(rt, ACK_CMD_FAIL, c, ERR_FAULT_ACTIVE, "the fault is not recoverable");
-            return;
-        }
-        rt->faults = 0;
-        rt->fault_reason[0] = '\0';
-        safety_reset(&rt->rob.safety);
-        post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
-        return;
-    }
-    case CMD_UNLOCK: {
-        int applying = 0;
-        for (int i = 0; i < 6; i++)
-            if (rt->brake_release[i] && !c->u.unlock.release[i])
-                applying = 1;
-        if (rt->state == SYS_RUNNING && applying && moving(rt)) {
-            post_ack(rt, ACK_CMD_FAIL, c, ERR_WRONG_STATE,
-                     "UNLOCK: stop the motion (ABORT) before applying brakes");
-            return;
-        }
-        memcpy(rt->brake_release, c->u.unlock.release, sizeof(rt->brake_release));
-        if (rt->state == SYS_WAIT) {
-            /* The emergency mode: brakes released, servos off (4.3.1). */
-            rt->emergency = brake_mask(rt) != 0;
-        } else if (rt->state == SYS_RUNNING) {
-            /* Holding where the brakes let go. */
-            tcl_rob_init(&rt->rob, &rt->rob.p, rt->cfg.hold_kp, rt->robot.q);
-        }
-        post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
-        return;
-    }
-    case CMD_GET:
-        do_get(rt, c);
-        return;
-    case CMD_SET:
-        do_set(rt, c);
-        return;
-    case CMD_JVEL:
-    case CMD_CVEL:
-    case CMD_PTP:
-    case CMD_LIN:
-    case CMD_GVF:
-        if (!brakes_all_released(rt)) {
-            post_ack(rt, ACK_CMD_FAIL, c, ERR_BRAKES, "motion needs every brake released (UNLOCK)");
-            return;
-        }
-        if (rt->rob.active_wait && rt->rob.active_seq && rt->rob.active_seq != c->seq) {
-            command t;
-            memset(&t, 0, sizeof(t));
-            t.seq = rt->rob.active_seq;
-            t.kind = (cmd_kind)rt->rob.active_kind;
-            post_ack(rt, ACK_TSK_DONE, &t, ERR_SUPERSEDED, "replaced by a newer command");
-        }
-        tcl_rob_request(&rt->rob, c);
-        post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
-        return;
-    case CMD_TRK:
-        post_ack(rt, ACK_CMD_FAIL, c, ERR_NOT_AVAILABLE, "not available in this build");
-        return;
-    default:
+    command_fn fn = (c->kind > CMD_NONE && c->kind < CMD__COUNT) ? command_table[c->kind] : NULL;
+    if (fn)
+        fn(rt, c);
+    else
         post_ack(rt, ACK_CMD_FAIL, c, ERR_DECODE, "unknown command");
-        return;
-    }
 }
 
 /* ---- one cycle ------------------------------------------------------------------------------ */
@@ -757,6 +796,7 @@ static void enter_exit(modicas_runtime *rt)
 
 int runtime_cycle(modicas_runtime *rt)
 {
+    RT_ASSERT_STATE(rt, "cycle start");
     if (rt->state == SYS_EXIT) {
         enter_exit(rt);
         return 0;
@@ -812,8 +852,10 @@ int runtime_cycle(modicas_runtime *rt)
     /* 5. commands handed over by the parser; a few per cycle so that a
      * burst cannot stretch one cycle */
     command c;
-    for (int k = 0; k < 4 && spsc_pop(&rt->cmd_q, &c); k++)
+    for (int k = 0; k < 4 && spsc_pop(&rt->cmd_q, &c); k++) {
         take_command(rt, &c);
+        RT_ASSERT_STATE(rt, "after a command");
+    }
 
     /* 6.-7. TCL-ROB and the safety layer */
     double qd_cmd[6] = { 0 };
@@ -906,6 +948,7 @@ int runtime_cycle(modicas_runtime *rt)
 
     rt->tick++;
     rt->t = (double)rt->tick * rt->dt;
+    RT_ASSERT_STATE(rt, "cycle end");
     if (rt->state == SYS_EXIT) {
         enter_exit(rt);
         return 0;
