@@ -77,7 +77,8 @@ def host_check(rows, host_rows):
         r = by_tick.get(int(h["tick"]))
         if r is None:
             continue
-        d = max(abs(float(h[f"tcp_p{i}_m"]) - float(r[k])) for i, k in ((1, "tcp_x_m"), (2, "tcp_y_m"), (3, "tcp_z_m")))
+        # one schema (proto/telemetry_columns.def): the host's columns carry the target's names
+        d = max(abs(float(h[k]) - float(r[k])) for k in ("tcp_x_m", "tcp_y_m", "tcp_z_m"))
         d = max(d, abs(float(h["vf_e_pos_m"]) - float(r["vf_e_pos_m"])))
         worst = max(worst, d)
         same += 1

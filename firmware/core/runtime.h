@@ -3,24 +3,31 @@
  * manager (4.3.2) with its task loops (4.3.3), and one cycle of the
  * executive (architecture section 2).
  *
- * State diagram (sys_state), with the function behind each transition:
+ * State diagram (sys_state), with the function behind each transition
+ * (runtime.c; take_command() gates a host's command, then calls its cmd_*):
  *
  *   INITIALIZATION --runtime_open() ok--> CONFIGURATION
- *        |                                      | INIT from a host (rt_take_command):
+ *        |                                      | INIT from a host (cmd_init):
  *        +--hardware failed--> EXIT             |   configuration loaded, INIT-DONE
  *                                               v
  *                     +-------------------->  WAIT  <----------------------------+
- *                     |  STOP (ramp, brakes)    |  START (no latched fault):       |
- *                     |  recoverable fault      |  task manager starts the loops, |
- *                     |  (ramp, brakes, source  v  servos on, brakes applied      |
- *                     +------------------- RUNNING                                 |
- *                                               |  EXIT (ramp, brakes)             |
+ *                     |  STOP (cmd_stop, ramp,  |  START (cmd_start; no latched   |
+ *                     |  then leave_running)    |  fault): task manager starts the|
+ *                     |  recoverable fault      |  loops, servos on, brakes       |
+ *                     |  (raise_fault: ramp,    v  applied                        |
+ *                     +--- brakes, source) RUNNING                                 |
+ *                                               |  EXIT (cmd_exit: ramp, brakes)   |
  *                        unrecoverable fault    v                                  |
- *                        or EXIT ------------> EXIT   (close the HAL: servos off,  |
+ *                        or EXIT ------------> EXIT   (enter_exit: servos off,     |
  *                                                      brakes on; terminal)       |
- *   In WAIT: RESET clears a latched fault (if the drives report none); UNLOCK
- *   is the emergency mode (brakes released with the servos off); INIT again
- *   reconfigures; SET changes parameters.
+ *   In WAIT: RESET (cmd_reset) clears a latched fault (if the drives report
+ *   none); UNLOCK (cmd_unlock) is the emergency mode (brakes released with
+ *   the servos off); INIT again reconfigures; SET changes parameters. The
+ *   comm side's signals: on_host_lost, on_comm_lost (faults).
+ *
+ * The invariants relating these fields (and TCL-ROB's sub-state) are
+ * checked by runtime_check_state() (core/runtime_check.h); the cycle asserts
+ * them in sanitizer builds.
  *
  * Guarantees per state:
  *   CONFIGURATION, WAIT: servos off; brakes applied unless the emergency

@@ -7,7 +7,9 @@
  * wall-clock values (those go to the timing statistics), so that two runs
  * of the same scenario in --clock sim give byte-identical CSV files.
  *
- * CSV units: SI, named in the header (q1_rad, tcp_x_m, fx_n, ...).
+ * CSV units: SI, named in the header (q1_rad, tcp_x_m, fx_n, ...). The
+ * columns, their order, names and formats: proto/telemetry_columns.def (the
+ * host's `modicas record` writes the same; docs/protocol.md "Telemetry CSV").
  */
 #ifndef MODICAS_TELEMETRY_H
 #define MODICAS_TELEMETRY_H
@@ -48,6 +50,8 @@ typedef struct {
 
 void telemetry_csv_header(FILE *f);
 void telemetry_csv_row(FILE *f, const telemetry_sample *s);
+/* The number of columns of a row (proto/telemetry_columns.def). */
+int telemetry_csv_columns(void);
 
 #ifdef __cplusplus
 }

@@ -514,53 +514,66 @@ int do_monitor(const Global &g, double rate, long count, double duration) {
 struct Recorder {
   std::FILE *f = nullptr;
   std::mutex mu;
-  std::vector<double> fts;          // latest HPL-FTS values, in its layout's slot order
+  modicas_tel fts{};                // the latest HPL-FTS sample (fts.entry NULL: none yet)
   const modicas_mdl_entry *rob = nullptr, *fts_entry = nullptr;
   std::atomic<long> rows{0};
   long max_rows = 0;
 };
 
-std::string column_unit(const char *unit) {
-  std::string u;
-  for (const char *p = unit; *p; p++) u += (*p == '/' || *p == ' ') ? '_' : static_cast<char>(std::tolower(*p));
-  return u.empty() ? "" : "_" + u;
+// The telemetry CSV's columns, the target's own (proto/telemetry_columns.def;
+// firmware/core/telemetry.c writes the same names in the same order and
+// formats), after the host's extras.
+struct TelColumn {
+  const char *name;   // CSV column
+  const char *field;  // telemetry field of the protocol
+  int index;          // its element
+  int loop;           // 0 TEL_ROB, 1 TEL_FTS
+  char fmt;           // U, X, F
+};
+const TelColumn kHostColumns[] = {
+#define MODICAS_TEL_HOST_COLUMN(name, field, index, loop, fmt, doc) {#name, #field, index, loop, #fmt[0]},
+#include "telemetry_columns.def"
+};
+const TelColumn kColumns[] = {
+#define MODICAS_TEL_COLUMN(name, field, index, loop, fmt, doc) {#name, #field, index, loop, #fmt[0]},
+#include "telemetry_columns.def"
+};
+
+bool layout_has(const proto_layout &l, const char *field, int index) {
+  for (int i = 0; i < l.nfields; i++)
+    if (std::strcmp(l.f[i].name, field) == 0) return index < l.f[i].n;
+  return false;
 }
 
-void header_of(std::FILE *f, const modicas_mdl_entry *e, const char *prefix) {
-  for (int i = 0; i < e->layout.nfields; i++) {
-    const proto_lfield &fl = e->layout.f[i];
-    for (int k = 0; k < fl.n; k++) {
-      std::string name = std::string(prefix) + fl.name + (fl.n > 1 ? std::to_string(k + 1) : "");
-      if (std::string(fl.name) == "t") name = std::string(prefix) + "t";
-      std::fprintf(f, ",%s%s", name.c_str(), column_unit(fl.unit).c_str());
-    }
+// One value, formatted as the target formats it; empty if that loop has not
+// sent a sample yet.
+void put_column(std::FILE *f, const modicas_tel *t, const TelColumn &c) {
+  int n = 0;
+  const double *v = (t && t->entry) ? modicas_tel_get(t, c.field, &n) : nullptr;
+  if (!v || c.index >= n) {
+    std::fputc(',', f);
+    return;
   }
+  const double x = v[c.index];
+  if (c.fmt == 'U')
+    std::fprintf(f, ",%.0f", x);
+  else if (c.fmt == 'X')
+    std::fprintf(f, ",0x%08x", static_cast<unsigned>(static_cast<uint32_t>(x)));
+  else
+    std::fprintf(f, ",%.17g", x);
 }
 
 void record_cb(void *user, const modicas_tel *t) {
   auto *r = static_cast<Recorder *>(user);
   std::lock_guard<std::mutex> lock(r->mu);
   if (t->loop == 1) {
-    r->fts.assign(t->v.v, t->v.v + t->entry->layout.nslots);
+    r->fts = *t;
     return;
   }
   if (r->max_rows > 0 && r->rows >= r->max_rows) return;
   std::fprintf(r->f, "%.6f,%u,%u", t->host_time, t->count, t->dropped);
-  for (int i = 0; i < t->entry->layout.nslots; i++) {
-    double v = t->v.v[i];
-    if (v == std::floor(v) && std::fabs(v) < 1e15)
-      std::fprintf(r->f, ",%.0f", v);
-    else
-      std::fprintf(r->f, ",%.9g", v);
-  }
-  if (r->fts_entry) {
-    for (int i = 0; i < r->fts_entry->layout.nslots; i++) {
-      if (static_cast<size_t>(i) < r->fts.size())
-        std::fprintf(r->f, ",%.9g", r->fts[static_cast<size_t>(i)]);
-      else
-        std::fprintf(r->f, ",");
-    }
-  }
+  for (const TelColumn &c : kHostColumns) put_column(r->f, c.loop == 1 ? &r->fts : t, c);
+  for (const TelColumn &c : kColumns) put_column(r->f, c.loop == 1 ? &r->fts : t, c);
   std::fputc('\n', r->f);
   r->rows++;
 }
@@ -576,18 +589,27 @@ int do_record(const Global &g, const std::string &out, double duration, long cou
     if (e->cls == PC_TELEMETRY && std::string(e->tag) == "TEL_ROB") r.rob = e;
     if (e->cls == PC_TELEMETRY && std::string(e->tag) == "TEL_FTS") r.fts_entry = e;
   }
-  if (!r.rob) {
-    report_error(g, MODICAS_E_MDL, "the target's MDL has no TEL_ROB telemetry");
+  if (!r.rob || !r.fts_entry) {
+    report_error(g, MODICAS_E_MDL, "the target's MDL lacks the TEL_ROB or TEL_FTS telemetry");
     return kExitUsage;
   }
+  // every column's field in the target's MDL (else: another protocol version)
+  std::vector<TelColumn> all(std::begin(kHostColumns), std::end(kHostColumns));
+  all.insert(all.end(), std::begin(kColumns), std::end(kColumns));
+  for (const TelColumn &c : all)
+    if (!layout_has((c.loop == 1 ? r.fts_entry : r.rob)->layout, c.field, c.index)) {
+      report_error(g, MODICAS_E_MDL, std::string("the target's MDL has no telemetry field '") + c.field +
+                                         "' for column " + c.name + " (another protocol version?)");
+      return kExitUsage;
+    }
   r.f = std::fopen(out.c_str(), "w");
   if (!r.f) {
     report_error(g, MODICAS_E_USAGE, out + ": " + std::strerror(errno));
     return kExitUsage;
   }
   std::fprintf(r.f, "host_time_s,count,dropped");
-  header_of(r.f, r.rob, "");
-  if (r.fts_entry) header_of(r.f, r.fts_entry, "fts_");
+  for (const TelColumn &c : kHostColumns) std::fprintf(r.f, ",%s", c.name);
+  for (const TelColumn &c : kColumns) std::fprintf(r.f, ",%s", c.name);
   std::fputc('\n', r.f);
   char e[256] = "";
   rc = modicas_drm_start(s.m, best_effort ? 0 : 1, 1000, record_cb, &r, e, sizeof e);
