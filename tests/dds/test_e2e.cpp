@@ -10,6 +10,8 @@
 #include <atomic>
 #include <cmath>
 #include <fstream>
+#include <map>
+#include <sstream>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -67,9 +69,34 @@ json parse(const std::string &s) {
   }
 }
 
+// The telemetry CSV's column list (proto/telemetry_columns.def): the host's
+// extras, the target's columns (name, and whether the field is TEL_ROB's).
+std::vector<std::pair<std::string, bool>> tel_columns(bool host_extras) {
+  std::vector<std::pair<std::string, bool>> c;
+  if (host_extras) {
+#define MODICAS_TEL_HOST_COLUMN(name, field, index, loop, fmt, doc) c.push_back({#name, loop == 0});
+#include "telemetry_columns.def"
+  } else {
+#define MODICAS_TEL_COLUMN(name, field, index, loop, fmt, doc) c.push_back({#name, loop == 0});
+#include "telemetry_columns.def"
+  }
+  return c;
+}
+
+std::vector<std::string> split_csv(const std::string &line) {
+  std::vector<std::string> v;
+  std::string cell;
+  std::istringstream in(line);
+  while (std::getline(in, cell, ',')) v.push_back(cell);
+  if (!line.empty() && line.back() == ',') v.push_back("");
+  return v;
+}
+
+
 TEST(E2E, TheCliDrivesModicasdThroughAProcedure) {
   const unsigned D = 71;
-  Daemon d(D);
+  const std::string target_csv = dds_test::tmpdir() + "/e2e_target.csv";
+  Daemon d(D, {"--telemetry-out", target_csv});
   auto m = [&](std::vector<std::string> a, double timeout = 60) { return run(cli(D, a), timeout); };
 
   auto r = m({"init", "--json"});
@@ -189,25 +216,38 @@ TEST(E2E, TheCliDrivesModicasdThroughAProcedure) {
   std::string csv = dds_test::tmpdir() + "/e2e.csv";
   r = m({"record", "--out", csv, "--count", "200"});
   ASSERT_EQ(r.code, 0) << r.err;
+  std::vector<std::string> host_rows;
+  const auto extras = tel_columns(true), columns = tel_columns(false);
+  const size_t first = 3 + extras.size();  // host_time_s, count, dropped, the extras
+  size_t tick_col = 0;
   {
     std::ifstream f(csv);
     std::string header, row;
     std::getline(f, header);
-    EXPECT_NE(header.find("q1_rad"), std::string::npos) << header;
-    EXPECT_NE(header.find("fts_f1_n"), std::string::npos) << header;
+    // one schema: the host's reception columns and extras at the front,
+    // then the target's columns with the target's names, in its order
+    std::vector<std::string> h = split_csv(header);
+    ASSERT_EQ(h.size(), first + columns.size()) << header;
+    EXPECT_EQ(h[0], "host_time_s");
+    EXPECT_EQ(h[1], "count");
+    EXPECT_EQ(h[2], "dropped");
+    for (size_t i = 0; i < extras.size(); i++) EXPECT_EQ(h[3 + i], extras[i].first);
+    for (size_t i = 0; i < columns.size(); i++) EXPECT_EQ(h[first + i], columns[i].first);
+    EXPECT_NE(header.find(",q1_rad,"), std::string::npos) << header;
+    EXPECT_NE(header.find(",tcp_x_m,"), std::string::npos) << header;
+    EXPECT_NE(header.find(",fx_n,"), std::string::npos) << header;
+    tick_col = first;  // the target's first column
+    ASSERT_EQ(h[tick_col], "tick");
     int rows = 0;
     long prev = -1, gaps = 0;
     while (std::getline(f, row)) {
-      std::istringstream rs(row);
-      std::string a, b, c, tick;
-      std::getline(rs, a, ',');
-      std::getline(rs, b, ',');
-      std::getline(rs, c, ',');
-      std::getline(rs, tick, ',');
-      long t = std::stol(tick);
+      std::vector<std::string> v = split_csv(row);
+      ASSERT_EQ(v.size(), h.size()) << row;
+      long t = std::stol(v[tick_col]);
       if (prev >= 0 && t != prev + 1) gaps++;
       prev = t;
       rows++;
+      host_rows.push_back(row);
     }
     EXPECT_EQ(rows, 200);
     EXPECT_EQ(gaps, 0) << "a reliable recording has every cycle";
@@ -227,6 +267,36 @@ TEST(E2E, TheCliDrivesModicasdThroughAProcedure) {
   // Nobody there any more: exit code 3.
   r = m({"--connect-timeout", "0.3", "get", "joints"});
   EXPECT_EQ(r.code, 3);
+
+  // The host's rows are the target's: every TEL_ROB column of a recorded
+  // tick has the very text of the target's --telemetry-out row of that tick
+  // (same names, same formats; the HPL-FTS columns are the latest FTS sample
+  // the host had, so they may lag and are not compared).
+  std::ifstream tf(target_csv);
+  std::string theader, trow;
+  std::getline(tf, theader);
+  std::string want_header;
+  for (const auto &c : columns) want_header += (want_header.empty() ? "" : ",") + c.first;
+  EXPECT_EQ(theader, want_header) << "the target's header is the column list";
+  std::map<long, std::vector<std::string>> target_by_tick;
+  while (std::getline(tf, trow)) {
+    std::vector<std::string> v = split_csv(trow);
+    ASSERT_EQ(v.size(), columns.size()) << trow;
+    target_by_tick[std::stol(v[0])] = v;
+  }
+  int compared = 0;
+  for (const std::string &row : host_rows) {
+    std::vector<std::string> v = split_csv(row);
+    auto it = target_by_tick.find(std::stol(v[tick_col]));
+    ASSERT_NE(it, target_by_tick.end()) << "tick " << v[tick_col] << " not in the target's file";
+    for (size_t i = 0; i < columns.size(); i++) {
+      if (columns[i].second) {
+        EXPECT_EQ(v[first + i], it->second[i]) << columns[i].first << " at tick " << v[tick_col];
+      }
+    }
+    compared++;
+  }
+  EXPECT_EQ(compared, 200);
 }
 
 // The host killed while it streams JVEL: its Command writer's liveliness
