@@ -89,6 +89,8 @@ cmd_error cpm_handle(cpm *c, const command *cmd, ack *fail)
     memcpy(js.qd, s.qd, sizeof(js.qd));
     int rc = CTL_OK;
     why[0] = '\0';
+    const command *push = cmd; /* what goes to the cycle */
+    command lin_out;
     switch (cmd->kind) {
     case CMD_JVEL:
         rc = jvel_check(&c->p, cmd->u.jvel.qd, why, sizeof(why));
@@ -115,6 +117,13 @@ cmd_error cpm_handle(cpm *c, const command *cmd, ack *fail)
         memcpy(target.p.v, cmd->u.lin.p, sizeof(target.p.v));
         memcpy(target.R.m, cmd->u.lin.R, sizeof(target.R.m));
         rc = lin_check(&c->p, &js, &target, &lc, why, sizeof(why));
+        if (rc == CTL_OK) { /* the planned time law goes with the command */
+            lin_out = *cmd;
+            lin_out.u.lin.T = lc.T;
+            lin_out.u.lin.n_rate = (uint8_t)lc.n_rate;
+            memcpy(lin_out.u.lin.rate, lc.rate, sizeof(lin_out.u.lin.rate));
+            push = &lin_out;
+        }
         break;
     }
     case CMD_GVF: {
@@ -177,7 +186,7 @@ cmd_error cpm_handle(cpm *c, const command *cmd, ack *fail)
     if (rc != CTL_OK)
         return refuse(c, cmd, fail, from_ctl(rc), why[0] ? why : ctl_error_str(rc));
 
-    if (!spsc_push(c->out, cmd))
+    if (!spsc_push(c->out, push))
         return refuse(c, cmd, fail, ERR_BUSY, "command queue full: retry");
 
     /* The prepare half of parameter changes (see cpm.h). */

@@ -4,8 +4,14 @@
  */
 #include "control/lin.h"
 
+#include "core/command.h"
+
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
+
+/* the command carries the table from the CPM to the cycle */
+_Static_assert(CMD_LIN_KNOTS == LIN_KNOTS, "LIN_KNOTS and CMD_LIN_KNOTS differ");
 
 double lin_duration(const ctl_params *p, double L, double theta)
 {
@@ -31,7 +37,7 @@ void lin_init(lin_state *s)
 }
 
 static void plan(lin_state *s, const ctl_params *p, const kin_pose *start,
-                 const kin_pose *target, double t)
+                 const kin_pose *target, const lin_cmd *cmd, double t)
 {
     s->p0 = start->p;
     s->p1 = target->p;
@@ -62,9 +68,40 @@ static void plan(lin_state *s, const ctl_params *p, const kin_pose *start,
         s->theta = 0.0;
     }
     s->T = lin_duration(p, s->L, s->theta);
+    s->T_plan = s->T;
+    s->n_rate = 0;
+    if (cmd && cmd->n_rate == LIN_KNOTS) {
+        int ok = 1;
+        for (int k = 0; k < LIN_KNOTS; k++)
+            ok &= cmd->rate[k] >= LIN_RATE_MIN && cmd->rate[k] <= 1.0;
+        if (ok) { /* a table out of range (not from lin_check) is ignored */
+            memcpy(s->rate, cmd->rate, sizeof s->rate);
+            s->n_rate = LIN_KNOTS;
+            if (cmd->T > s->T)
+                s->T_plan = cmd->T;
+        }
+    }
     s->t_plan = t;
+    s->t_last = t;
+    s->lag = 0.0;
+    s->r_last = 1.0;
     s->active = 1;
     s->done = 0;
+}
+
+/* The time law's override r(s) (lin.h): the table, linear between knots. */
+static double rate_at(const lin_state *s, double sv)
+{
+    if (s->n_rate != LIN_KNOTS)
+        return 1.0;
+    const double x = sv * (LIN_KNOTS - 1);
+    if (!(x > 0.0))
+        return s->rate[0];
+    if (x >= LIN_KNOTS - 1)
+        return s->rate[LIN_KNOTS - 1];
+    const int k = (int)x;
+    const double f = x - k;
+    return s->rate[k] + f * (s->rate[k + 1] - s->rate[k]);
 }
 
 /* s(tau) of the cubic; T = 0 (no motion) is s = 1. */
@@ -93,7 +130,9 @@ static void ref_at(const lin_state *s, double sv, kin_vec3 *p_ref, kin_mat3 *R_r
 void lin_reference(const lin_state *s, double tau, kin_pose *ref, kin_vec6 *twist)
 {
     double sdot;
-    double sv = profile(s->T, tau, &sdot);
+    const double tv = tau - s->lag; /* the virtual plan time */
+    double sv = profile(s->T, tv, &sdot);
+    sdot *= rate_at(s, sv);
     ref_at(s, sv, &ref->p, &ref->R);
     for (int i = 0; i < 3; i++) {
         twist->v[i] = sdot * (s->p1.v[i] - s->p0.v[i]);
@@ -101,14 +140,83 @@ void lin_reference(const lin_state *s, double tau, kin_pose *ref, kin_vec6 *twis
     }
 }
 
+/* LIN's speed of the self-motion (6.65): the adjoint's direction (W1 and
+ * W3 only, toward q4*) at the adjoint's speed k_lim |x| of the NOMINAL rate
+ * (|x| / r: a line slowed by the time law does not slow its self-motion),
+ * at most 0.8 qd_max, changed by at most qdd_self h from the last command's
+ * W1 speed (a continuous start, also when W1 turned the other way just
+ * before), and braked to land on q4* (kin_brake_speed, as the adjoint
+ * does). The TCP stands at every speed of it, so the scaling keeps the
+ * line. */
+static void self_motion_speed(const lin_state *s, const ctl_params *p, const pa10_fk *fk,
+                              const kin_adjoint_state *adj, double h, double r, kin_vec6 *qd)
+{
+    const double w4 = qd->v[3];
+    if (w4 == 0.0 || !adj || !adj->held)
+        return;
+    const double dir = w4 > 0.0 ? 1.0 : -1.0;
+    /* type B begins eps_type_b (in W1's angle, at least) before q4*:
+     * brake for that point, so W1 stands when type B takes over */
+    kin_adjoint_params ap0;
+    ctl_adjoint_loop_params(p, p->adj_wrist_band, p->adj_type_b_tol, p->adj_a_self, &ap0);
+    double remaining = fabs(adj->q4_target - fk->q[3]) - ap0.eps_type_b;
+    if (remaining < 0.0)
+        remaining = 0.0;
+    const kin_adjoint_params ap = ap0;
+    double vmax = p->qd_max[3] < p->qd_max[5] ? p->qd_max[3] : p->qd_max[5];
+    /* W3 turns at |qd6| = |qd4| / |c5|, about the same as W1 */
+    const double c5 = fabs(fk->c[4]) > 0.5 ? fabs(fk->c[4]) : 0.5;
+    /* the adjoint's own speed k_lim |x| at the nominal rate (the feed-
+     * forward dominates |x|): a slowed line does not slow the self-motion */
+    double w = fabs(w4) / (r > LIN_RATE_MIN ? r : LIN_RATE_MIN);
+    if (0.8 * vmax * c5 < w)
+        w = 0.8 * vmax * c5;
+    const double a = ap.qdd_self > 0.0 ? ap.qdd_self : p->qdd_max[3];
+    const double wb = kin_brake_speed(remaining, a, h);
+    if (wb < w)
+        w = wb;
+    if (remaining / h < w)
+        w = remaining / h;
+    const double w_prev = dir * s->qd_prev[3]; /* signed along the self-motion */
+    if (w_prev + a * h < w)
+        w = w_prev + a * h;
+    const double f = w / fabs(w4);
+    for (int i = 0; i < CTL_NJ; i++)
+        qd->v[i] *= f;
+}
+
+/* The command changes by at most qdd_max h per joint from the last one:
+ * the change is scaled as a whole (its direction kept). Inside the wrist's
+ * band the adjoint switches between its cases (regular, type A, type B),
+ * and each switch is a step of W1/W3 or W2 proportional to the speed; the
+ * scaled step is what the arm can do, and the feedback takes up the rest
+ * in the next cycles. The path check bounds what this costs (lin.h). */
+static void limit_acceleration(const lin_state *s, const ctl_params *p, double h, kin_vec6 *qd)
+{
+    double c = 1.0;
+    for (int i = 0; i < CTL_NJ; i++) {
+        const double d = fabs(qd->v[i] - s->qd_prev[i]);
+        const double lim = p->qdd_max[i] * h;
+        if (d * c > lim)
+            c = lim / d;
+    }
+    if (c < 1.0)
+        for (int i = 0; i < CTL_NJ; i++)
+            qd->v[i] = s->qd_prev[i] + c * (qd->v[i] - s->qd_prev[i]);
+}
+
 /* The control law at plan time tau with a command held for h: the twist
  * (lin.h) and the joint velocities. adj: the adjoint's memory (the cycle's
  * s->adj, or the path check's own); its case goes to *adj_kind. */
 static int law(const lin_state *s, const ctl_params *p, const pa10_fk *fk, double tau,
-               double h, kin_adjoint_state *adj, int *adj_kind, kin_vec6 *qd)
+               double h, kin_adjoint_state *adj, int *adj_kind, kin_vec6 *qd, double *rate)
 {
+    /* tau is the virtual plan time: it advances by r(s) per unit of real
+     * time, so the reference moves along the cubic at r times its speed */
     double s_now = profile(s->T, tau, NULL);
-    double s_next = profile(s->T, tau + h, NULL);
+    const double r = rate_at(s, s_now);
+    *rate = r;
+    double s_next = profile(s->T, tau + h * r, NULL);
     double ds = (s_next - s_now) / h;
     kin_vec3 p_ref, e_o;
     kin_mat3 R_ref;
@@ -125,9 +233,38 @@ static int law(const lin_state *s, const ctl_params *p, const pa10_fk *fk, doubl
      * wobbles about s5 = 0 must not flip the self-motion (6.65) with the
      * sign of det J (6.59). */
     kin_adjoint_info ai;
+    const kin_adjoint_state adj_before = *adj;
     int rc = ctl_ik_step(p, p->ik_lin, fk, &x, qd, adj, &ai);
+    int kind = p->ik_lin == CTL_IK_ADJOINT ? (int)ai.kind : -1;
+    if (rc == CTL_OK && kind == ADJ_TYPE_A && ds > 0.0) {
+        /* The self-motion aims at q4*, where the wrist's task becomes type B
+         * (6.58). At |s5| > 0 inside the band it turns the TCP a little,
+         * the orientation feedback then turns the task and moves q4*, which
+         * the faster self-motion below would chase. So the self-motion is
+         * planned from the line's own direction (the feed-forward alone):
+         * q4* stays where the line puts it, and the feedback resumes as
+         * soon as the wrist is of type B. */
+        kin_vec6 xf;
+        for (int i = 0; i < 3; i++) {
+            xf.v[i] = ds * (s->p1.v[i] - s->p0.v[i]);
+            xf.v[i + 3] = ds * s->theta * s->axis.v[i];
+        }
+        *adj = adj_before;
+        rc = ctl_ik_step(p, p->ik_lin, fk, &xf, qd, adj, &ai);
+        kind = (int)ai.kind;
+    }
     if (rc == CTL_OK && adj_kind)
-        *adj_kind = p->ik_lin == CTL_IK_ADJOINT ? (int)ai.kind : -1;
+        *adj_kind = kind;
+    /* The adjoint's self-motion (6.65) turns W1 and W3 with the TCP
+     * standing: the reference waits for it (it advances by 0), so the
+     * feedback does not wind up meanwhile; the self-motion's speed is that
+     * of the feed-forward, k_lim |x| (6.54), i.e. r times the nominal. */
+    if (rc == CTL_OK && kind == ADJ_TYPE_A) {
+        self_motion_speed(s, p, fk, adj, h, r, qd);
+        *rate = 0.0;
+    }
+    if (rc == CTL_OK)
+        limit_acceleration(s, p, h, qd);
     return rc;
 }
 
@@ -147,6 +284,7 @@ void lin_start(lin_state *s, const ctl_params *p, const ctl_joint_state *js,
     /* a new motion decides its escape afresh; lin_set (in place) keeps it */
     kin_adjoint_state_init(&s->adj);
     s->adj_kind = -1;
+    memset(s->qd_prev, 0, sizeof s->qd_prev); /* from rest (the hold sub-state) */
     lin_set(s, p, js, cmd, 0.0);
 }
 
@@ -155,9 +293,9 @@ void lin_set(lin_state *s, const ctl_params *p, const ctl_joint_state *js,
 {
     pa10_fk fk;
     if (pa10_fk_compute(&p->kin, js->q, &fk) == KIN_OK)
-        plan(s, p, &fk.base_T_tcp, &cmd->target, t);
+        plan(s, p, &fk.base_T_tcp, &cmd->target, cmd, t);
     else /* not finite: a safety fault; plan a standstill at the target */
-        plan(s, p, &cmd->target, &cmd->target, t);
+        plan(s, p, &cmd->target, &cmd->target, NULL, t);
 }
 
 int lin_step(lin_state *s, const ctl_params *p, const ctl_joint_state *js, double t,
@@ -170,12 +308,19 @@ int lin_step(lin_state *s, const ctl_params *p, const ctl_joint_state *js, doubl
         return CTL_E_NOT_FINITE;
     if (!s->active)
         return CTL_OK;
-    const double tau = t - s->t_plan;
+    /* the virtual plan time: real time minus what the rates below 1 held
+     * back (exactly t - t_plan while r = 1) */
+    if (t > s->t_last) {
+        s->lag += (t - s->t_last) * (1.0 - s->r_last);
+        s->t_last = t;
+    }
+    const double tau = t - s->t_plan - s->lag;
     kin_vec6 qd;
-    int rc = law(s, p, &fk, tau, p->dt, &s->adj, &s->adj_kind, &qd);
+    int rc = law(s, p, &fk, tau, p->dt, &s->adj, &s->adj_kind, &qd, &s->r_last);
     if (rc != CTL_OK)
         return rc;
     memcpy(qd_cmd, qd.v, CTL_NJ * sizeof qd_cmd[0]);
+    memcpy(s->qd_prev, qd.v, sizeof s->qd_prev);
     double e_pos, e_ori;
     target_error(s, &fk, &e_pos, &e_ori);
     s->done = tau >= s->T && e_pos < p->lin_tol_pos && e_ori < p->lin_tol_ori;
@@ -230,72 +375,268 @@ static int check_workspace(const ctl_params *p, const kin_pose *T, char *why, si
     return CTL_OK;
 }
 
-/* Simulates the controller on an ideal arm along the whole line. */
+/* One simulation's verdict: where it failed (reference path position sv)
+ * and the closest approach to the arm's other singularities on the way. */
+typedef struct {
+    int rc;             /* CTL_OK or the CTL_E_* of the first violation */
+    double sv;          /* reference path position s of the violation */
+    double T;           /* real time until the reference reached the end [s] */
+    double min_shoulder, min_arm; /* [m], [rad] along the simulated path */
+    double max_off, max_ori;      /* off the line [m], off the slerp [rad] */
+    int deviates;       /* the violation is a deviation (slowing may help) */
+    double need;        /* the factor the rate there should take (speed limit) */
+} sim_result;
+
+/* Simulates the controller on an ideal arm along the whole line with the
+ * rate table in s (plan() done), steps of h; the first violation ends it,
+ * its reason in why. With survey (LIN_KNOTS factors, 1 on entry) a speed
+ * limit or deviation does not end it: the factor the rate at the nearest
+ * knot should take is recorded there, and the simulation goes on. */
+static void survey_note(double *survey, double sv, double f)
+{
+    int k = (int)floor(sv * (LIN_KNOTS - 1) + 0.5);
+    if (k < 0)
+        k = 0;
+    if (k > LIN_KNOTS - 1)
+        k = LIN_KNOTS - 1;
+    if (f < survey[k])
+        survey[k] = f;
+}
+
+static void simulate(const lin_state *s0, const ctl_params *p, const ctl_joint_state *js,
+                     double h, double *survey, sim_result *res, char *why, size_t why_len)
+{
+    lin_state s = *s0; /* its own adjoint memory, from the reset state */
+    kin_adjoint_state_init(&s.adj);
+    pa10_fk fk;
+    pa10_singularity sg;
+    double q[CTL_NJ], qd_prev[CTL_NJ] = { 0 };
+    memcpy(q, js->q, sizeof q);
+    res->rc = CTL_OK;
+    res->sv = 0.0;
+    res->T = 0.0;
+    res->min_shoulder = INFINITY;
+    res->min_arm = INFINITY;
+    res->max_off = 0.0;
+    res->max_ori = 0.0;
+    res->deviates = 0;
+    res->need = 0.7;
+    /* the slowest reference the table allows, with room for rounding */
+    /* (and the self-motions: W1 turns at most pi in all) */
+    const double t_max = (s.T > 0.0 ? s.T / LIN_RATE_MIN : 0.0) + 2.0 * h +
+                         2.0 * M_PI / p->qd_max[3] + 2.0;
+    const long n_max = (long)ceil(t_max / h) + 2;
+    double tau = 0.0, t = 0.0, lag = 0.0;
+    long k = 0;
+    for (; tau < s.T && k < n_max; k++) {
+        if (pa10_fk_compute(&p->kin, q, &fk) != KIN_OK) {
+            res->rc = ctl_reject(why, why_len, CTL_E_UNREACHABLE,
+                                 "LIN: path diverges at t = %.3f s", t);
+            return;
+        }
+        pa10_singularities(&p->kin, &fk, &sg);
+        if (sg.dist_shoulder < res->min_shoulder)
+            res->min_shoulder = sg.dist_shoulder;
+        if (sg.dist_arm < res->min_arm)
+            res->min_arm = sg.dist_arm;
+        const double sv = profile(s.T, tau, NULL);
+        res->sv = sv;
+        /* off the line and off the slerp (the lag along the line is the
+         * time law's, not a deviation) */
+        {
+            kin_vec3 d, p_ref, e_o;
+            kin_mat3 R_ref;
+            kin_v3_sub(&fk.base_T_tcp.p, &s.p0, &d);
+            double along = 0.0;
+            if (s.L > 0.0)
+                for (int i = 0; i < 3; i++)
+                    along += d.v[i] * (s.p1.v[i] - s.p0.v[i]) / s.L;
+            double off2 = 0.0;
+            for (int i = 0; i < 3; i++) {
+                const double o = d.v[i] - (s.L > 0.0 ? along * (s.p1.v[i] - s.p0.v[i]) / s.L : 0.0);
+                off2 += o * o;
+            }
+            ref_at(&s, sv, &p_ref, &R_ref);
+            kin_orientation_error_base(&R_ref, &fk.base_T_tcp.R, &e_o);
+            const double off = sqrt(off2), eo = kin_v3_norm(&e_o);
+            if (off > res->max_off)
+                res->max_off = off;
+            if (eo > res->max_ori)
+                res->max_ori = eo;
+            if (survey && (off > LIN_DEV_POS || eo > LIN_DEV_ORI)) {
+                const double fp = LIN_DEV_POS / off, fo = LIN_DEV_ORI / eo;
+                survey_note(survey, sv, 0.8 * (fp < fo ? fp : fo));
+            } else if (off > LIN_DEV_POS || eo > LIN_DEV_ORI) {
+                res->rc = ctl_reject(why, why_len, CTL_E_UNREACHABLE,
+                                     "LIN: the TCP would leave the line by %.3f mm, %.3f deg "
+                                     "(at most %.3f mm, %.3f deg) at s = %.3f (t = %.3f s)",
+                                     off * 1e3, eo / CTL_DEG, LIN_DEV_POS * 1e3,
+                                     LIN_DEV_ORI / CTL_DEG, sv, t);
+                res->deviates = 1;
+                return;
+            }
+        }
+        kin_vec6 qd;
+        double r;
+        if (law(&s, p, &fk, tau, h, &s.adj, NULL, &qd, &r) != CTL_OK) {
+            res->rc = ctl_reject(why, why_len, CTL_E_UNREACHABLE,
+                                 "LIN: inverse kinematics failed at t = %.3f s (s = %.3f)", t,
+                                 sv);
+            return;
+        }
+        for (int i = 0; i < CTL_NJ; i++) {
+            const char *nm = ctl_joint_name(i);
+            if (survey && fabs(qd.v[i]) > p->qd_max[i]) {
+                survey_note(survey, sv, 0.95 * p->qd_max[i] / fabs(qd.v[i]));
+            } else if (fabs(qd.v[i]) > p->qd_max[i]) {
+                res->need = 0.95 * p->qd_max[i] / fabs(qd.v[i]);
+                res->rc = ctl_reject(why, why_len, CTL_E_VEL_LIMIT,
+                                     "LIN: joint %s needs %.2f deg/s > %.2f deg/s at s = %.3f "
+                                     "of the line (t = %.3f s, rate %.2f)",
+                                     nm, qd.v[i] / CTL_DEG, p->qd_max[i] / CTL_DEG, sv, t, r);
+                return;
+            }
+            /* from the second sample on: the first difference is the start
+             * from rest, which the safety layer's ramp owns */
+            const double acc_lim = p->qdd_max[i] * h * (1.0 + 1e-9);
+            if (survey && k > 0 && fabs(qd.v[i] - qd_prev[i]) > acc_lim) {
+                survey_note(survey, sv, 0.95 * sqrt(acc_lim / fabs(qd.v[i] - qd_prev[i])));
+            } else if (k > 0 && fabs(qd.v[i] - qd_prev[i]) > acc_lim) {
+                res->rc = ctl_reject(why, why_len, CTL_E_ACC_LIMIT,
+                                     "LIN: joint %s needs %.1f deg/s^2 > %.1f deg/s^2 at s = %.3f "
+                                     "of the line (t = %.3f s, rate %.2f)",
+                                     nm, fabs(qd.v[i] - qd_prev[i]) / h / CTL_DEG,
+                                     p->qdd_max[i] / CTL_DEG, sv, t, r);
+                return;
+            }
+            qd_prev[i] = qd.v[i];
+            q[i] += qd.v[i] * h;
+            const double lo = p->q_min[i] + p->q_margin, hi = p->q_max[i] - p->q_margin;
+            if (q[i] > hi || q[i] < lo) {
+                res->rc = ctl_reject(why, why_len, CTL_E_PATH_LIMIT,
+                                     "LIN: joint %s would reach %.2f deg, outside [%.2f, %.2f] "
+                                     "deg, at s = %.3f of the line (t = %.3f s)",
+                                     nm, q[i] / CTL_DEG, lo / CTL_DEG, hi / CTL_DEG, sv, t + h);
+                return;
+            }
+        }
+        memcpy(s.qd_prev, qd.v, sizeof s.qd_prev);
+        tau += h * r;
+        lag += h * (1.0 - r);
+        t += h;
+    }
+    /* the planned duration as the cycle counts it: the cubic's plus what
+     * the rates held back (exactly s.T when r = 1 throughout) */
+    res->T = s.T + lag;
+    if (pa10_fk_compute(&p->kin, q, &fk) != KIN_OK) {
+        res->rc = ctl_reject(why, why_len, CTL_E_UNREACHABLE, "LIN: path diverges");
+        return;
+    }
+    double e_pos, e_ori;
+    target_error(&s, &fk, &e_pos, &e_ori);
+    res->sv = 1.0;
+    if (tau < s.T || e_pos > p->lin_check_tol_pos || e_ori > p->lin_check_tol_ori)
+        res->rc = ctl_reject(why, why_len, CTL_E_UNREACHABLE,
+                             "LIN: path cannot be followed: final error %.2f mm, %.3f deg "
+                             "(tolerance %.2f mm, %.3f deg)",
+                             e_pos * 1e3, e_ori / CTL_DEG, p->lin_check_tol_pos * 1e3,
+                             p->lin_check_tol_ori / CTL_DEG);
+}
+
+/* Lowers the rate table around path position sv: the knots next to it by
+ * the factor need (clipped to [0.1, 0.7]; a speed limit says how much it
+ * needs), the next ones about half as much, two more by 10 % (the
+ * reference slows before it and speeds up after it gradually), never below
+ * LIN_RATE_MIN. Returns 0 if the knots next to sv were already at the
+ * floor. */
+static int lower_rate(lin_state *s, double sv, double need)
+{
+    const double x = sv * (LIN_KNOTS - 1);
+    int lowered = 0;
+    if (!(need < 0.7))
+        need = 0.7;
+    if (need < 0.1)
+        need = 0.1;
+    for (int k = 0; k < LIN_KNOTS; k++) {
+        const double d = fabs(k - x);
+        const double f = d <= 1.0 ? need : d <= 2.0 ? 0.5 * (1.0 + need) * 0.9
+                       : d <= 4.0 ? 0.9 : 1.0;
+        if (f == 1.0)
+            continue;
+        double r = s->rate[k] * f;
+        if (r < LIN_RATE_MIN)
+            r = LIN_RATE_MIN;
+        if (d <= 1.0 && r < s->rate[k])
+            lowered = 1;
+        s->rate[k] = r;
+    }
+    return lowered;
+}
+
+/* The path check: plans the time law (lin.h) by simulation. */
 static int check_path(const ctl_params *p, const ctl_joint_state *js, const kin_pose *target,
-                      double *T_out, char *why, size_t why_len)
+                      lin_cmd *cmd, char *why, size_t why_len)
 {
     pa10_fk fk;
     if (pa10_fk_compute(&p->kin, js->q, &fk) != KIN_OK)
         return ctl_reject(why, why_len, CTL_E_NOT_FINITE, "LIN: measured joint state is not finite");
     lin_state s;
     lin_init(&s);
-    plan(&s, p, &fk.base_T_tcp, target, 0.0);
-    *T_out = s.T;
+    plan(&s, p, &fk.base_T_tcp, target, NULL, 0.0);
+    s.n_rate = LIN_KNOTS;
+    for (int k = 0; k < LIN_KNOTS; k++)
+        s.rate[k] = 1.0;
 
-    int n = p->lin_check_samples;
-    double steps = ceil(s.T / p->dt);
-    if (steps > n)
-        n = (int)steps;
-    const double h = (s.T > 0.0) ? s.T / n : p->dt;
+    /* the nominal step: at least lin_check_samples steps over the cubic,
+     * never longer than the control period */
+    double h = p->dt;
+    if (s.T > 0.0 && s.T / p->lin_check_samples < h)
+        h = s.T / p->lin_check_samples;
 
-    double q[CTL_NJ], qd_prev[CTL_NJ] = { 0 };
-    memcpy(q, js->q, sizeof q);
-    for (int k = 0; k < n; k++) {
-        const double tau = k * h;
-        if (pa10_fk_compute(&p->kin, q, &fk) != KIN_OK)
-            return ctl_reject(why, why_len, CTL_E_UNREACHABLE,
-                              "LIN: path diverges at sample %d of %d", k, n);
-        kin_vec6 qd;
-        if (law(&s, p, &fk, tau, h, &s.adj, NULL, &qd) != CTL_OK)
-            return ctl_reject(why, why_len, CTL_E_UNREACHABLE,
-                              "LIN: inverse kinematics failed at sample %d of %d (t = %.3f s)",
-                              k, n, tau);
-        for (int i = 0; i < CTL_NJ; i++) {
-            const char *nm = ctl_joint_name(i);
-            if (fabs(qd.v[i]) > p->qd_max[i])
-                return ctl_reject(why, why_len, CTL_E_VEL_LIMIT,
-                                  "LIN: joint %s needs %.2f deg/s > %.2f deg/s at sample %d "
-                                  "of %d (t = %.3f s of %.3f s)",
-                                  nm, qd.v[i] / CTL_DEG, p->qd_max[i] / CTL_DEG, k, n, tau, s.T);
-            /* from the second sample on: the first difference is the start
-             * from rest, which the safety layer's ramp owns */
-            if (k > 0 && fabs(qd.v[i] - qd_prev[i]) > p->qdd_max[i] * h * (1.0 + 1e-9))
-                return ctl_reject(why, why_len, CTL_E_ACC_LIMIT,
-                                  "LIN: joint %s needs %.1f deg/s^2 > %.1f deg/s^2 at sample %d "
-                                  "of %d (t = %.3f s of %.3f s)",
-                                  nm, fabs(qd.v[i] - qd_prev[i]) / h / CTL_DEG,
-                                  p->qdd_max[i] / CTL_DEG, k, n, tau, s.T);
-            qd_prev[i] = qd.v[i];
-            q[i] += qd.v[i] * h;
-            const double lo = p->q_min[i] + p->q_margin, hi = p->q_max[i] - p->q_margin;
-            if (q[i] > hi || q[i] < lo)
-                return ctl_reject(why, why_len, CTL_E_PATH_LIMIT,
-                                  "LIN: joint %s would reach %.2f deg, outside [%.2f, %.2f] deg, "
-                                  "at sample %d of %d (t = %.3f s of %.3f s)",
-                                  nm, q[i] / CTL_DEG, lo / CTL_DEG, hi / CTL_DEG, k + 1, n,
-                                  tau + h, s.T);
+    /* A first pass at r = 1 that goes on through speed limits and
+     * deviations says how much each knot needs (survey); the table starts
+     * from it, spread to the neighbours (r may rise by 0.15 per knot), and
+     * the passes after it lower it where a simulation still fails. */
+    sim_result res;
+    double need[LIN_KNOTS];
+    for (int k = 0; k < LIN_KNOTS; k++)
+        need[k] = 1.0;
+    simulate(&s, p, js, h, need, &res, why, why_len);
+    for (int k = 0; k < LIN_KNOTS; k++) {
+        double r = 1.0;
+        for (int j = 0; j < LIN_KNOTS; j++) {
+            const double v = need[j] + 0.15 * abs(k - j);
+            if (v < r)
+                r = v;
+        }
+        s.rate[k] = r < LIN_RATE_MIN ? LIN_RATE_MIN : r;
+    }
+    for (int it = 0;; it++) {
+        simulate(&s, p, js, h, NULL, &res, why, why_len);
+        if (res.rc == CTL_OK)
+            break;
+        /* a joint limit on the way or a target the inverse cannot reach
+         * do not get better by going slower */
+        const int slower = (res.rc == CTL_E_VEL_LIMIT || res.rc == CTL_E_ACC_LIMIT ||
+                            res.deviates) && it + 1 < LIN_PLAN_ITER;
+        if (!slower || !lower_rate(&s, res.sv, res.need)) {
+            /* name the singularity the line runs into, if it does */
+            if (res.rc != CTL_E_PATH_LIMIT && res.min_shoulder < LIN_SING_SHOULDER)
+                return ctl_reject(why, why_len, CTL_E_UNREACHABLE,
+                                  "LIN: the line passes the shoulder singularity (wrist centre "
+                                  "%.1f mm from the S1 axis)", res.min_shoulder * 1e3);
+            if (res.rc != CTL_E_PATH_LIMIT && res.min_arm < LIN_SING_ARM)
+                return ctl_reject(why, why_len, CTL_E_UNREACHABLE,
+                                  "LIN: the line passes the elbow singularity (E1 %.2f deg from "
+                                  "stretched)", res.min_arm / CTL_DEG);
+            return res.rc;
         }
     }
-    if (pa10_fk_compute(&p->kin, q, &fk) != KIN_OK)
-        return ctl_reject(why, why_len, CTL_E_UNREACHABLE, "LIN: path diverges");
-    double e_pos, e_ori;
-    target_error(&s, &fk, &e_pos, &e_ori);
-    if (e_pos > p->lin_check_tol_pos || e_ori > p->lin_check_tol_ori)
-        return ctl_reject(why, why_len, CTL_E_UNREACHABLE,
-                          "LIN: path cannot be followed: final error %.2f mm, %.3f deg "
-                          "(tolerance %.2f mm, %.3f deg)",
-                          e_pos * 1e3, e_ori / CTL_DEG, p->lin_check_tol_pos * 1e3,
-                          p->lin_check_tol_ori / CTL_DEG);
+    if (why && why_len > 0)
+        why[0] = '\0';
+    cmd->T = res.T;
+    cmd->n_rate = LIN_KNOTS;
+    memcpy(cmd->rate, s.rate, sizeof cmd->rate);
     return CTL_OK;
 }
 
@@ -314,12 +655,13 @@ int lin_check(const ctl_params *p, const ctl_joint_state *js, const kin_pose *ta
     rc = check_workspace(p, target, why, why_len);
     if (rc != CTL_OK)
         return rc;
-    double T = 0.0;
-    rc = check_path(p, js, target, &T, why, why_len);
+    lin_cmd c;
+    memset(&c, 0, sizeof c);
+    rc = check_path(p, js, target, &c, why, why_len);
     if (rc != CTL_OK)
         return rc;
-    cmd->target = *target;
-    cmd->T = T;
+    c.target = *target;
+    *cmd = c;
     return CTL_OK;
 }
 

@@ -67,10 +67,29 @@
 extern "C" {
 #endif
 
+/* The time law's override table: LIN_KNOTS values of the path rate r(s) at
+ * s = k / (LIN_KNOTS - 1), linear in between; the check never lowers a
+ * knot below LIN_RATE_MIN (a line that needs less is refused). */
+#define LIN_KNOTS 64
+#define LIN_RATE_MIN 0.02
+/* How often the check may lower the table and simulate again. */
+#define LIN_PLAN_ITER 80
+/* A refused line whose simulation came this close to the shoulder [m] or
+ * elbow [rad] singularity is refused as passing it. */
+#define LIN_SING_SHOULDER 0.01
+#define LIN_SING_ARM 0.02
+/* The largest deviation the path check accepts on the ideal arm: off the
+ * line [m] and off the slerp [rad] at the reference's path position. */
+#define LIN_DEV_POS 0.2e-3
+#define LIN_DEV_ORI (0.08 * 0.017453292519943295)
+
 /* An accepted LIN command (filled by lin_check). */
 typedef struct {
     kin_pose target;    /* base_T_tcp at the end [m, rotation matrix] */
-    double T;           /* duration planned by the check [s] (information) */
+    double T;           /* duration planned by the check [s]: the time the
+                           reference takes with the rate table below */
+    int n_rate;         /* LIN_KNOTS (filled by lin_check) or 0: r = 1 */
+    double rate[LIN_KNOTS]; /* the path rate r(s) in [LIN_RATE_MIN, 1] */
 } lin_cmd;
 
 typedef struct {
@@ -80,8 +99,15 @@ typedef struct {
     kin_vec3 axis;      /* rotation axis in the base frame (unit; 0 if theta = 0) */
     double L;           /* path length [m] */
     double theta;       /* rotation angle [rad], in [0, pi] */
-    double T;           /* duration [s] */
+    double T;           /* duration of the nominal cubic [s] */
+    double T_plan;      /* duration with the rate table (= T without one) [s] */
     double t_plan;      /* controller time where the plan starts [s] */
+    double t_last;      /* controller time of the last lin_step [s] */
+    double lag;         /* real minus virtual plan time [s]: sum of (1 - r) dt */
+    double r_last;      /* the rate of the last lin_step (0 in a self-motion) */
+    double qd_prev[CTL_NJ]; /* the last step's joint velocities [rad/s] */
+    int n_rate;         /* as lin_cmd */
+    double rate[LIN_KNOTS];
     int active;
     int done;
     kin_adjoint_state adj; /* the adjoint's held type-A/B decision at the wrist

@@ -99,6 +99,9 @@ static void lin_cmd_of(const command *c, lin_cmd *lc)
     memset(lc, 0, sizeof(*lc));
     memcpy(lc->target.p.v, c->u.lin.p, sizeof(lc->target.p.v));
     memcpy(lc->target.R.m, c->u.lin.R, sizeof(lc->target.R.m));
+    lc->T = c->u.lin.T; /* the CPM's time law (lin.h) */
+    lc->n_rate = c->u.lin.n_rate;
+    memcpy(lc->rate, c->u.lin.rate, sizeof(lc->rate));
 }
 
 static void cvel_cmd_of(const command *c, cvel_cmd *cc)

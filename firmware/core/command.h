@@ -78,6 +78,9 @@ typedef enum {
     VAR__COUNT
 } cmd_var;
 
+/* Knots of LIN's rate table (LIN_KNOTS in control/lin.h; checked there). */
+#define CMD_LIN_KNOTS 64
+
 /* CVEL frames: the values of cvel_frame in control/cvel.h. */
 #define CMD_FRAME_BASE 0
 #define CMD_FRAME_TCP 1
@@ -97,6 +100,11 @@ typedef struct {
         struct {            /* LIN(p, R) and LIN(p, rpy) both decode to R */
             double p[3];
             double R[9];    /* row-major base_R_tcp */
+            /* Not on the wire: the CPM's path check fills them (control/lin.h,
+             * the time law) and the cycle runs the line with them. */
+            double T;       /* planned duration [s] */
+            uint8_t n_rate; /* CMD_LIN_KNOTS, or 0: the nominal cubic */
+            double rate[CMD_LIN_KNOTS]; /* the path rate table r(s) */
         } lin;
         struct { double qd[6]; } jvel;
         struct { double twist[6]; uint8_t frame; } cvel;

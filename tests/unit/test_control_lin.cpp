@@ -148,7 +148,8 @@ TEST(ControlLin, ReferenceOrientationIsEigensSlerp) {
   // 170 deg: the long rotation, where the shorter-arc choice matters
   Matrix3d R1 = Eigen::AngleAxisd(170 * kDeg, Vector3d(0.2, -1, 0.4).normalized()) * R0;
   kin_pose target = makePose(toEigen(P0.p) + Vector3d(0.02, 0, 0), R1);
-  lin_cmd cmd{target, 0.0};
+  lin_cmd cmd{};
+  cmd.target = target;
   lin_state s;
   lin_init(&s);
   lin_start(&s, &p, &js, &cmd);
@@ -283,7 +284,7 @@ TEST(ControlLin, CheckRejectsAPathThatCrossesAJointLimit) {
   EXPECT_EQ(lin_check(&p, &js, &target, &cmd, why, sizeof why), CTL_E_PATH_LIMIT) << why;
   std::string w(why);
   EXPECT_NE(w.find("S1"), std::string::npos) << w;
-  EXPECT_NE(w.find("sample"), std::string::npos) << w;
+  EXPECT_NE(w.find("s = "), std::string::npos) << w;
   EXPECT_EQ(std::memcmp(&cmd, &before, sizeof cmd), 0);
 
   // the same line 10 deg further from the limit is accepted
@@ -294,8 +295,10 @@ TEST(ControlLin, CheckRejectsAPathThatCrossesAJointLimit) {
 }
 
 TEST(ControlLin, CheckRejectsAPathNeedingTooMuchJointSpeed) {
+  // E1 as good as frozen: even at the time law's lowest rate (LIN_RATE_MIN)
+  // the line needs more of it than it has.
   ctl_params p = params();
-  p.qd_max[2] = 1.0 * kDeg;  // E1 nearly frozen
+  p.qd_max[2] = 0.05 * kDeg;
   ctl_joint_state js = atRest(kWork);
   kin_pose target = tcpPose(p, js.q);
   target.p.v[1] += 0.15;  // reach out: E1 must open
@@ -303,6 +306,47 @@ TEST(ControlLin, CheckRejectsAPathNeedingTooMuchJointSpeed) {
   char why[200] = "";
   EXPECT_EQ(lin_check(&p, &js, &target, &cmd, why, sizeof why), CTL_E_VEL_LIMIT) << why;
   EXPECT_NE(std::string(why).find("E1"), std::string::npos) << why;
+}
+
+TEST(ControlLin, ASlowJointSlowsTheLineInsteadOfRefusingIt) {
+  // E1 at 2 deg/s: the nominal cubic (0.1 m/s) needs several times that;
+  // the check's time law lowers the rate, the line is accepted, takes
+  // longer, and the cycle (on the ideal arm) keeps E1 within 2 deg/s and
+  // the TCP on the line.
+  ctl_params p = params();
+  p.qd_max[2] = 2.0 * kDeg;
+  ctl_joint_state js = atRest(kWork);
+  kin_pose P0 = tcpPose(p, js.q), target = P0;
+  target.p.v[1] += 0.15;
+  lin_cmd cmd;
+  char why[200] = "";
+  ASSERT_EQ(lin_check(&p, &js, &target, &cmd, why, sizeof why), CTL_OK) << why;
+  const double T0 = lin_duration(&p, 0.15, 0.0);
+  std::printf("E1 at 2 deg/s: nominal %.3f s, planned %.3f s, lowest rate %.3f\n", T0, cmd.T,
+              *std::min_element(cmd.rate, cmd.rate + LIN_KNOTS));
+  EXPECT_GT(cmd.T, 2.0 * T0);
+  lin_state s;
+  lin_init(&s);
+  lin_start(&s, &p, &js, &cmd);
+  EXPECT_NEAR(s.T_plan, cmd.T, 1e-12);
+  double max_e1 = 0, max_dev = 0;
+  int first_done = -1;
+  const Vector3d p0 = toEigen(P0.p), u = Vector3d(0, 1, 0);
+  const int n = (int)std::ceil(cmd.T / p.dt) + 200;
+  for (int k = 0; k < n && first_done < 0; k++) {
+    J6 qd;
+    int done = 0;
+    ASSERT_EQ(lin_step(&s, &p, &js, k * p.dt, qd.data(), &done), CTL_OK);
+    if (done) first_done = k;
+    max_e1 = std::max(max_e1, std::fabs(qd[2]));
+    for (int i = 0; i < 6; i++) js.q[i] += qd[i] * p.dt;
+    Vector3d pe = toEigen(tcpPose(p, js.q).p) - p0;
+    max_dev = std::max(max_dev, (pe - pe.dot(u) * u).norm());
+  }
+  ASSERT_GE(first_done, 0) << "never done";
+  EXPECT_NEAR(first_done * p.dt, cmd.T, 0.2);
+  EXPECT_LE(max_e1, p.qd_max[2] * (1 + 1e-9));
+  EXPECT_LT(max_dev, 0.05e-3);
 }
 
 TEST(ControlLin, DoneHoldsTheTargetAndIdleCommandsNothing) {
@@ -316,7 +360,8 @@ TEST(ControlLin, DoneHoldsTheTargetAndIdleCommandsNothing) {
   EXPECT_EQ(done, 0);
   for (double v : qd) EXPECT_EQ(v, 0.0);
   // a zero-length LIN is done at once, and holds against a disturbance
-  lin_cmd cmd{tcpPose(p, js.q), 0.0};
+  lin_cmd cmd{};
+  cmd.target = tcpPose(p, js.q);
   lin_start(&s, &p, &js, &cmd);
   ASSERT_EQ(lin_step(&s, &p, &js, 0.0, qd.data(), &done), CTL_OK);
   EXPECT_EQ(done, 1);

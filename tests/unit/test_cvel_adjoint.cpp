@@ -270,7 +270,8 @@ LinRun linRun(const ctl_params &p, const J6 &qa_deg, const J6 &qb_deg, double wo
   pa10_fk fa = fkOf(p.kin, qa), fb = fkOf(p.kin, deg(qb_deg));
   ctl_joint_state js{};
   for (int i = 0; i < 6; i++) js.q[i] = qa[i];
-  lin_cmd cmd{fb.base_T_tcp, 0.0};
+  lin_cmd cmd{};
+  cmd.target = fb.base_T_tcp;
   char why[256] = "";
   r.check = lin_check(&p, &js, &fb.base_T_tcp, &cmd, why, sizeof why);
   r.why = why;
@@ -279,7 +280,7 @@ LinRun linRun(const ctl_params &p, const J6 &qa_deg, const J6 &qb_deg, double wo
   lin_state s;
   lin_init(&s);
   lin_start(&s, &p, &js, &cmd);
-  r.T = s.T;
+  r.T = s.T_plan;
   const Eigen::Vector3d p0 = toEigen(fa.base_T_tcp.p), p1 = toEigen(fb.base_T_tcp.p);
   const Eigen::Vector3d u = (p1 - p0).normalized();
   double q4min = qa[3], q4max = qa[3];
@@ -345,25 +346,23 @@ TEST(LinAdjoint, ThroughTheWristSingularityTheLineIsFollowedToItsTarget) {
   }
 }
 
-TEST(LinAdjoint, ANearSingularLineCrossesTheWristInsteadOfFlippingIt) {
-  // W2 from +3 to -3 deg at W1 = 10 deg, arm joints fixed. The path check
-  // refuses it with either inverse (W1 acceleration; see the printout), so
-  // the cycle never runs it; forced here to show what the memory changes:
-  // without it the stateless adjoint keeps W2 on its side and turns the
-  // wrist over (W1 by 180 deg at 3 x qd_max: the branch change of 6.4.4);
-  // with it W1 moves a fraction of a degree toward q4* and W2 crosses.
-  ctl_params pn = ctlParams(CTL_IK_ADJOINT, false, 0.1), pm = ctlParams(CTL_IK_ADJOINT, true, 0.1);
-  LinRun rn = linRun(pn, {0, 10, 80, 10, 3, 0}, {0, 10, 80, 10, -3, 0}, 0.0, true);
-  LinRun rm = linRun(pm, {0, 10, 80, 10, 3, 0}, {0, 10, 80, 10, -3, 0}, 0.0, true);
-  printLin("forced LIN, adjoint without memory", rn);
-  printLin("forced LIN, adjoint with memory", rm);
-  EXPECT_GT(rn.q4_range, 90 * kDeg);
-  EXPECT_GT(rn.qd_ratio, 1.5);
-  EXPECT_FALSE(rn.crossed);
+TEST(LinAdjoint, ANearSingularLineIsSlowedWhereTheWristNeedsItAndCrosses) {
+  // W2 from +3 to -3 deg at W1 = 10 deg, arm joints fixed. Before the time
+  // law (lin.h) the check refused it (W1 acceleration at the band's edge).
+  // Now the check lowers the rate around the crossing, the line is
+  // accepted and takes a little longer; the cycle on the ideal arm crosses
+  // W2 (W1 moves a fraction of a degree toward q4*, no wrist flip) within
+  // every joint's speed limit, on the line.
+  ctl_params pm = ctlParams(CTL_IK_ADJOINT, true, 0.1);
+  LinRun rm = linRun(pm, {0, 10, 80, 10, 3, 0}, {0, 10, 80, 10, -3, 0}, 0.0, false);
+  printLin("LIN near the wrist singularity, adjoint with memory", rm);
+  ASSERT_EQ(rm.check, CTL_OK) << rm.why;
   EXPECT_TRUE(rm.crossed);
   EXPECT_LT(rm.q4_range, 2 * kDeg);
-  EXPECT_LT(rm.qd_ratio, 1.0);
+  EXPECT_LE(rm.qd_ratio, 1.0);
   ASSERT_GE(rm.t_done, 0.0);
+  const double T0 = lin_duration(&pm, 0.0, 0.0) > 0 ? 0 : 0;  // (the nominal is below)
+  (void)T0;
   EXPECT_LT(rm.t_done, rm.T + 0.05);
   EXPECT_LT(rm.max_dev, 0.05e-3);
   EXPECT_LT(rm.final_err, 1e-6);
