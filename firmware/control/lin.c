@@ -185,6 +185,24 @@ static void self_motion_speed(const lin_state *s, const ctl_params *p, const pa1
         qd->v[i] *= f;
 }
 
+/* ctl_ik_step with LIN's own wrist band: the adjoint's self-motion (6.65)
+ * is an exact null motion only at s5 = 0; at |s5| = band it turns the TCP
+ * by band times W1's turn. LIN has no hand pushing the wrist, so it can
+ * wait closer to the singularity than the guidance (the time law slows
+ * the approach): min(adj_wrist_band, LIN_WRIST_BAND). */
+static int ik(const ctl_params *p, const pa10_fk *fk, const kin_vec6 *x, kin_vec6 *qd,
+              kin_adjoint_state *adj, kin_adjoint_info *ai)
+{
+    if (p->ik_lin != CTL_IK_ADJOINT)
+        return ctl_ik_step(p, p->ik_lin, fk, x, qd, adj, ai);
+    kin_adjoint_params ap;
+    const double band = p->adj_wrist_band < LIN_WRIST_BAND ? p->adj_wrist_band : LIN_WRIST_BAND;
+    ctl_adjoint_loop_params(p, band, p->adj_type_b_tol, p->adj_a_self, &ap);
+    return pa10_ik_adjoint_step(&p->kin, fk, PA10_POINT_TCP, &ap, x, qd, ai, adj) == KIN_OK
+               ? CTL_OK
+               : CTL_E_KIN;
+}
+
 /* The command changes by at most qdd_max h per joint from the last one:
  * the change is scaled as a whole (its direction kept). Inside the wrist's
  * band the adjoint switches between its cases (regular, type A, type B),
@@ -196,7 +214,9 @@ static void limit_acceleration(const lin_state *s, const ctl_params *p, double h
     double c = 1.0;
     for (int i = 0; i < CTL_NJ; i++) {
         const double d = fabs(qd->v[i] - s->qd_prev[i]);
-        const double lim = p->qdd_max[i] * h;
+        /* a hair inside, so that rounding never trips the safety layer's
+         * exact comparison of the same limit */
+        const double lim = p->qdd_max[i] * h * (1.0 - 1e-9);
         if (d * c > lim)
             c = lim / d;
     }
@@ -234,7 +254,7 @@ static int law(const lin_state *s, const ctl_params *p, const pa10_fk *fk, doubl
      * sign of det J (6.59). */
     kin_adjoint_info ai;
     const kin_adjoint_state adj_before = *adj;
-    int rc = ctl_ik_step(p, p->ik_lin, fk, &x, qd, adj, &ai);
+    int rc = ik(p, fk, &x, qd, adj, &ai);
     int kind = p->ik_lin == CTL_IK_ADJOINT ? (int)ai.kind : -1;
     if (rc == CTL_OK && kind == ADJ_TYPE_A && ds > 0.0) {
         /* The self-motion aims at q4*, where the wrist's task becomes type B
@@ -250,7 +270,7 @@ static int law(const lin_state *s, const ctl_params *p, const pa10_fk *fk, doubl
             xf.v[i + 3] = ds * s->theta * s->axis.v[i];
         }
         *adj = adj_before;
-        rc = ctl_ik_step(p, p->ik_lin, fk, &xf, qd, adj, &ai);
+        rc = ik(p, fk, &xf, qd, adj, &ai);
         kind = (int)ai.kind;
     }
     if (rc == CTL_OK && adj_kind)

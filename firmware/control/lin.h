@@ -25,6 +25,13 @@
  * PTP the feed-forward is the secant over the coming cycle (the drive holds
  * the command for dt): v_ff = (p_ref(t + dt) - p_ref(t)) / dt, w_ff likewise.
  *
+ * Time law (issue 13 §2, docs/controllers.md "The time law"): the cubic
+ * runs in a virtual plan time that advances by r(s) dt per cycle, r from the
+ * check's table (lin_cmd.rate, LIN_KNOTS knots over s); it stands still
+ * while the adjoint's self-motion (6.65) turns the wrist; the command's
+ * change per cycle is limited to qdd_max dt. With r = 1 (no table, or a
+ * line that needs none) the reference is the cubic above bit for bit.
+ *
  * The check (outside the cycle) is the expensive part: besides finiteness,
  * an orthonormal rotation (1e-6, det +1) and the workspace (wrist centre
  * within l2 + l3 - ws_margin of the shoulder; TCP z >= ws_floor_z, enough
@@ -35,7 +42,11 @@
  *   - a joint speed above qd_max                             CTL_E_VEL_LIMIT
  *   - a joint acceleration above qdd_max                     CTL_E_ACC_LIMIT
  *   - a final pose error above lin_check_tol_pos/_ori         CTL_E_UNREACHABLE
- * naming the joint and the sample. The simulation runs the same law with its
+ * naming the joint and the path position s. A speed or acceleration limit
+ * or a deviation above LIN_DEV_POS / LIN_DEV_ORI first lowers the rate
+ * table around where it happened (a survey pass, then up to LIN_PLAN_ITER
+ * re-plans) and refuses only at LIN_RATE_MIN; a refused line that passed
+ * the shoulder or elbow singularity says so. The simulation runs the same law with its
  * own adjoint memory from the reset state, as lin_start leaves it. Cost: n
  * forward kinematics and inverses, about 1-3 us each: a few milliseconds for
  * a long line.
@@ -71,7 +82,7 @@ extern "C" {
  * s = k / (LIN_KNOTS - 1), linear in between; the check never lowers a
  * knot below LIN_RATE_MIN (a line that needs less is refused). */
 #define LIN_KNOTS 64
-#define LIN_RATE_MIN 0.02
+#define LIN_RATE_MIN 0.005
 /* How often the check may lower the table and simulate again. */
 #define LIN_PLAN_ITER 80
 /* A refused line whose simulation came this close to the shoulder [m] or
@@ -80,8 +91,10 @@ extern "C" {
 #define LIN_SING_ARM 0.02
 /* The largest deviation the path check accepts on the ideal arm: off the
  * line [m] and off the slerp [rad] at the reference's path position. */
-#define LIN_DEV_POS 0.2e-3
-#define LIN_DEV_ORI (0.08 * 0.017453292519943295)
+#define LIN_DEV_POS 0.3e-3
+/* LIN's wrist band of the adjoint with memory [|s5|] (lin.c, ik()). */
+#define LIN_WRIST_BAND 1e-3
+#define LIN_DEV_ORI (0.15 * 0.017453292519943295)
 
 /* An accepted LIN command (filled by lin_check). */
 typedef struct {
