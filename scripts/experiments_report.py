@@ -195,6 +195,8 @@ def main():
                                    ("e652", "6.5.2 escape from the singularity, VF along the thesis's Y (our -X)", "6_11_16"),
                                    ("t62", "6.5.3 near the singularity, VF along the thesis's Y (our -X)", "6_17_21")):
             names = [f"{key}_dls", f"{key}_adjoint"]
+            if key == "t62":  # the thesis's damping beside ours (Fig. 6.20, 6.21)
+                names.append("t62_dls_thesis")
             plot_group(f"fig_{fig_id}_{key}_cartesian{sfx}.png", title + ": TCP and errors", names, rate,
                        [(["x_mm"], "x [mm]"), (["y_mm"], "y [mm]"), (["z_mm"], "z [mm]"),
                         (["roll_deg", "pitch_deg", "yaw_deg"], "rpy [deg]"),
@@ -258,6 +260,13 @@ def main():
             for rk in (200, 1000):
                 b = rate_block(rk).get(tkey, {}).get(v)
                 if b:
+                    w(f"| {v} | ours {rk} Hz | {f4(b['max_pos_mm'])} | {f4(b['mean_pos_mm'])} | "
+                      f"{f4(b['max_ori_deg'])} | {f4(b['mean_ori_deg'])} |")
+        # variants of ours the thesis has no row for (6.5.3: the DLS damped as
+        # the thesis's result needs, docs/kinematics.md "Table 6.2")
+        for rk in (200, 1000):
+            for v, b in rate_block(rk).get(tkey, {}).items():
+                if v not in THESIS[tkey] and isinstance(b, dict) and "max_pos_mm" in b:
                     w(f"| {v} | ours {rk} Hz | {f4(b['max_pos_mm'])} | {f4(b['mean_pos_mm'])} | "
                       f"{f4(b['max_ori_deg'])} | {f4(b['mean_ori_deg'])} |")
 

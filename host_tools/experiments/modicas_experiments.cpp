@@ -202,6 +202,10 @@ double singular_distance(const Kin &k, const double q0[6], const Eigen::Vector3d
 
 // ---- experiments ----------------------------------------------------------------
 
+// The DLS of the "dls_thesis" run of 6.5.3: lambda0 [m^2], w_t [m^3] of (6.34)
+// (--dls-thesis L0,WT; the thesis does not print its values).
+double g_thesis_dls[2] = {3e-4, 0.03};
+
 struct Experiment {
   std::string name;      // file name
   std::string section;   // "5.9.2.1"
@@ -213,6 +217,7 @@ struct Experiment {
   std::string gvf;       // the GVF command (scenario syntax)
   HandSetup hand;
   double t_gvf = 1.0, t_hand = 1.2, max_time = 150.0;
+  double dls_lambda0 = -1, dls_w_t = -1;  // >= 0: the DLS damping (6.34) of this run
   json fixture;          // for the plots: reference geometry
 };
 
@@ -278,6 +283,10 @@ RunOut run_one(const Experiment &ex, double rate) {
   std::snprintf(line, sizeof line, "@0 INIT\n@1 START\n@2 UNLOCK\nt=%.3f %s\n", ex.t_gvf, ex.gvf.c_str());
   out.error = hand_run_open(rt.get(), sc.get(), cfg, line, ex.name.c_str());
   if (!out.error.empty()) return out;
+  if (ex.dls_lambda0 >= 0) {  // the cycle's own parameters (TCL-ROB runs GVF with them)
+    rt->rob.p.dls.lambda0 = ex.dls_lambda0;
+    rt->rob.p.dls.w_t = ex.dls_w_t;
+  }
   Hand hand(ex.hand);
   Driver drv{rt.get(), &hand, &ex, &out};
   cpm parser;
@@ -664,12 +673,21 @@ std::vector<Experiment> build_experiments(std::string *err, json *setup) {
                        {"singular_at_mm", {{"plus", dp * 1e3}, {"plus_min_sin_q5", ms_p},
                                            {"minus", -dm * 1e3}, {"minus_min_sin_q5", ms_m}}},
                        {"legs_mm", {lo * 1e3, hi * 1e3}}};
-    for (const char *ik : {"dls", "adjoint"}) {
+    std::vector<std::string> iks = {"dls", "adjoint"};
+    // 6.5.3 once more with the DLS damped as strongly as the thesis's result
+    // needs (docs/kinematics.md, "Table 6.2"): (6.34) with lambda0, w_t
+    if (std::string(s.sec) == "6.5.3") iks.push_back("dls_thesis");
+    for (const std::string &ikv : iks) {
+      const char *ik = ikv == "dls_thesis" ? "dls" : ikv.c_str();
       Experiment e;
-      e.name = std::string(s.name) + "_" + ik;
+      e.name = std::string(s.name) + "_" + ikv;
+      if (ikv == "dls_thesis") {
+        e.dls_lambda0 = g_thesis_dls[0];
+        e.dls_w_t = g_thesis_dls[1];
+      }
       e.section = s.sec;
       e.table = s.table;
-      e.variant = ik;
+      e.variant = ikv;
       std::memcpy(e.q0, q0, sizeof e.q0);
       std::memcpy(e.tcp, tcp0, sizeof e.tcp);
       e.gvf = fmt("GVF axis at=tcp l=%s ik=%s kd=0.9 kv=5,5", s.l, ik);  // the thesis's gains
@@ -706,6 +724,8 @@ void usage() {
       "  --only NAME    run only experiments whose name or section contains NAME\n"
       "                 (e.g. t51, 5.9.3, adjoint)\n"
       "  --rates LIST   control rates [Hz], comma-separated (default 200,1000)\n"
+      "  --dls-thesis L0,WT  lambda0 [m^2] and w_t [m^3] of (6.34) for the run\n"
+      "                 t62_dls_thesis (default 0.0003,0.03; docs/kinematics.md)\n"
       "  --list         list the experiments and exit\n");
 }
 
@@ -743,6 +763,12 @@ int main(int argc, char **argv) {
           return 2;
         }
         rates.push_back(v);
+      }
+    } else if (a == "--dls-thesis") {
+      if (std::sscanf(next().c_str(), "%lf,%lf", &g_thesis_dls[0], &g_thesis_dls[1]) != 2 ||
+          !(g_thesis_dls[0] >= 0) || !(g_thesis_dls[1] > 0)) {
+        std::fprintf(stderr, "modicas-experiments: --dls-thesis needs L0,WT (>= 0, > 0)\n");
+        return 2;
       }
     } else if (a == "--list") {
       list = true;

@@ -15,6 +15,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <vector>
 #include <string>
 
 #include "runtime_harness.hpp"
@@ -80,6 +82,7 @@ struct LinOnPlant {
   double min_abs_w2 = 1e9, q4_range = 0;
   bool w2_crossed = false;
   double v_peak = 0;     // largest TCP speed [m/s]
+  std::vector<std::array<double, 4>> trace;  // t [s], TCP speed [m/s], W1, W2 [rad] during LIN
 };
 
 // LIN from q0 (at rest) by d [m] and the rotation Rd (base frame: R1 =
@@ -150,7 +153,11 @@ LinOnPlant linOnPlant(const J6 &q0, const Vector3d &d, const Matrix3d &Rd, doubl
     if (s.q[4] * w2_first < 0) out.w2_crossed = true;
     q4min = std::min(q4min, s.q[3]);
     q4max = std::max(q4max, s.q[3]);
-    if (t_prev >= 0 && s.t > t_prev) out.v_peak = std::max(out.v_peak, (p - p_prev).norm() / (s.t - t_prev));
+    if (t_prev >= 0 && s.t > t_prev) {
+      const double sp = (p - p_prev).norm() / (s.t - t_prev);
+      out.v_peak = std::max(out.v_peak, sp);
+      out.trace.push_back({s.t - t_first, sp, s.q[3], s.q[4]});
+    }
     p_prev = p;
     t_prev = s.t;
   }
@@ -232,6 +239,20 @@ TEST(LinSingularPlant, ThroughTheWristSingularityAtSeveralW1AnglesAndSpeeds) {
       print(what, s);
       std::snprintf(what, sizeof what, "W1 %.0f deg, %.0f mm/s, at W2 = -40 deg", w1, v * 1e3);
       print(what, g);
+      // MODICAS_LIN_PLOT_DIR=DIR: the traces of this pair as CSV for
+      // scripts/lin_singular_plot.py (docs/lin_singular.png)
+      if (const char *dir = std::getenv("MODICAS_LIN_PLOT_DIR")) {
+        for (int k = 0; k < 2; k++) {
+          char fn[512];
+          std::snprintf(fn, sizeof fn, "%s/lin_w1_%.0f_v_%.0f_%s.csv", dir, w1, v * 1e3, k ? "regular" : "singular");
+          if (FILE *f = std::fopen(fn, "w")) {
+            std::fprintf(f, "t_s,v_mm_s,w1_deg,w2_deg\n");
+            for (const auto &r : (k ? g : s).trace)
+              std::fprintf(f, "%.4f,%.4f,%.5f,%.5f\n", r[0], r[1] * 1e3, r[2] / kDeg, r[3] / kDeg);
+            std::fclose(f);
+          }
+        }
+      }
       ASSERT_TRUE(s.accepted) << s.why;
       ASSERT_TRUE(g.accepted) << g.why;
       EXPECT_EQ(s.faults, 0u);
