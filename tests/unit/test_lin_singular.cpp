@@ -268,7 +268,7 @@ TEST(LinSingularPlant, ThroughTheWristSingularityAtSeveralW1AnglesAndSpeeds) {
       // longer, but not the whole line at the lowest rate. Its time on the
       // plant is not the ideal arm's plan: the reference waits for the
       // self-motion, whose length depends on the pose the plant's sag and
-      // compliance give the wrist (measured 0.36-1.4 x the plan).
+      // compliance give the wrist (measured 0.3-0.9 x the plan).
       const double T_nom = g.T_plan;
       EXPECT_NEAR(g.t_lin, T_nom, 0.35);
       EXPECT_GE(s.t_lin, g.t_lin - 0.05);
