@@ -5,6 +5,8 @@
 
 PROGRAMS += $(BIN)/bench_lin
 BENCH_STEPS += lin-bench
+# (bench-run's prerequisites were expanded before the fragments were read)
+bench-run: lin-bench
 
 $(BIN)/bench_lin: $(OBJ)/bench/bench_lin.o $(ALL_LIBS)
 	@mkdir -p $(@D)
