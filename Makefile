@@ -225,4 +225,5 @@ $(ASANOBJ)/%.o: %.cpp
 # and test steps; see mk/README.
 -include $(sort $(wildcard mk/*.mk))
 
--include $(shell find $(BUILD) -name '*.d' 2>/dev/null)
+# build/image/ holds the image's root file system (etc/*.d, ...): not ours, not searched.
+-include $(shell find $(BUILD) -path $(BUILD)/image -prune -o -name '*.d' -print 2>/dev/null)
