@@ -46,6 +46,11 @@ DEB_PACKAGES=(
   python3             # report and plot scripts
   python3-matplotlib
   python3-pip
+  mmdebstrap          # make image: the Debian root of the RT PC's image
+  fdisk               # make image: sfdisk (the image's GPT)
+  mtools              # make image: the EFI system partition without mounting
+  dosfstools          # make image: mkfs.vfat
+  ovmf                # make image-test: UEFI firmware for QEMU
 )
 
 # PyPI: NAME or NAME==VERSION (a pinned one is reinstalled if another version

@@ -86,11 +86,14 @@ stage_base() {
 
 # in_root CMD...: CMD in the image's root, with /proc, /sys, /dev in a mount
 # namespace of its own (they vanish with it, also when CMD fails).
+# With APT_CACHE set, that directory is the root's /var/cache/apt/archives
+# (the downloaded packages are kept for the next build).
 in_root() {
     unshare --mount --propagation private -- /bin/sh -ec '
         r=$1; shift
         mount -t proc proc "$r/proc"; mount --rbind /sys "$r/sys"; mount --rbind /dev "$r/dev"
         mount -t tmpfs tmpfs "$r/run"
+        [ -z "${APT_CACHE:-}" ] || mount --bind "$APT_CACHE" "$r/var/cache/apt/archives"
         exec chroot "$r" /usr/bin/env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin HOME=/root LC_ALL=C.UTF-8 \
             DEBIAN_FRONTEND=noninteractive "$@"' in_root "$ROOT" "$@"
 }
@@ -109,9 +112,10 @@ stage_root() {
     cp -- "${debs[@]}" "$ROOT/tmp/modicas-debs/"
     cp /etc/resolv.conf "$ROOT/etc/resolv.conf"
     # the packages and their dependencies (from Debian's mirror, by apt)
-    in_root sh -ec 'apt-get update -qq
-        apt-get install -y -q --no-install-recommends /tmp/modicas-debs/*.deb
-        apt-get clean'
+    mkdir -p "$CACHE/apt-archives/partial"
+    APT_CACHE=$CACHE/apt-archives in_root sh -ec 'apt-get update -qq
+        apt-get install -y -q --no-install-recommends /tmp/modicas-debs/*.deb'
+    in_root apt-get clean
     rm -rf "$ROOT/tmp/modicas-debs" "$ROOT"/var/lib/apt/lists/*_dists_* "$ROOT/etc/resolv.conf"
     # the image's own files (network, first boot, the ESP hooks)
     cp -a "$HERE/overlay/." "$ROOT/"

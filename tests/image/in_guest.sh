@@ -68,7 +68,10 @@ printf '[Service]\nEnvironment=CYCLONEDDS_URI=%s\n' "$CYCLONEDDS_URI" \
     > /run/systemd/system/modicasd.service.d/50-image-test.conf
 cp /etc/modicas/modicasd.ini "$out/modicasd.ini.orig"
 sed -i -e 's/^rate_hz *=.*/rate_hz = 100 ; image test under TCG/' /etc/modicas/modicasd.ini
+# the host's liveliness lease: TCG stalls a guest process for longer than the default 0.5 s
+echo 'MODICASD_ARGS="--host-lease 5"' > /etc/default/modicasd
 systemctl daemon-reload
+systemctl reset-failed modicasd.service
 candump -L -r 8388608 'can1,0:0,#FFFFFFFF' > /tmp/candump.log 2>/dev/null &
 cd_pid=$!
 rm -f /tmp/sim.ready

@@ -94,7 +94,7 @@ report = {"boot_s_to_login": con.get("boot_s"), "systemd_analyze": read("systemd
           "checks": checks, "passed": all(c["ok"] for c in checks) and con.get("guest_rc") == 0}
 json.dump(report, open(os.path.join(out, "report.json"), "w"), indent=1)
 for c in checks:
-    print(("  ok   " if c["ok"] else "  FAIL ") + c["line"])
+    print(("  ok   " if c["ok"] else "  FAIL ") + re.sub(r"^(PASS|FAIL) ", "", c["line"]))
 print(f"== image test: boot to login {con.get('boot_s')} s; {report['systemd_analyze'].splitlines()[0] if report['systemd_analyze'] else 'no systemd-analyze'}")
 if load:
     print(f"== image test: bus load {load['bus_load_percent_at_run_rate']} % at {load['rate_hz']} Hz, 1 Mbit/s ({load['bits_per_cycle_worst']:.0f} bits per cycle worst case)")
