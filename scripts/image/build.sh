@@ -129,8 +129,10 @@ stage_root() {
         systemctl disable systemd-networkd-wait-online.service 2>/dev/null || true
         if [ -f /lib/systemd/system/modicasd.service ]; then systemctl enable modicasd.service
         else echo "build.sh: the packages installed no modicasd.service" >&2; exit 1; fi'
-    # the partitions by their GPT ids (stage_disk gives them these); the
-    # initrd again, now that fstab names the root (its fsck goes in)
+    # the partitions by their GPT ids (stage_disk gives them these). The
+    # initrd mounts the root read-only without checking it (its fsck hook
+    # cannot resolve a PARTUUID of a disk that is not there at build time);
+    # systemd-fsck-root checks it before it is remounted read-write.
     esp_uuid=$(cat /proc/sys/kernel/random/uuid)
     root_uuid=$(cat /proc/sys/kernel/random/uuid)
     echo "root=PARTUUID=$root_uuid ro console=tty0 console=ttyS0,115200n8 loglevel=4" > "$ROOT/etc/kernel/cmdline"
@@ -140,7 +142,6 @@ PARTUUID=$root_uuid  /          ext4  errors=remount-ro  0 1
 PARTUUID=$esp_uuid   /boot/efi  vfat  umask=0077,nofail  0 0
 FSTAB
     mkdir -p "$ROOT/boot/efi"
-    in_root update-initramfs -u -k all
     KVER=$(ls "$ROOT"/boot/vmlinuz-*-rt-amd64 | sed 's|.*/vmlinuz-||' | sort -V | tail -n1)
     [ -n "$KVER" ] && [ -f "$ROOT/boot/initrd.img-$KVER" ] || { echo "build.sh: no RT kernel/initrd in the root" >&2; exit 1; }
     log "root: kernel $KVER, $(du -sh "$ROOT" | cut -f1)"
@@ -194,10 +195,15 @@ TABLE
     log "disk: $OUT, $total_mib MiB ($(du -h "$OUT" | cut -f1) allocated), kernel $KVER"
 }
 
-[ "$(id -u)" = 0 ] || { echo "build.sh: needs root (chroot, file owners in the image)" >&2; exit 1; }
-T0=$(date +%s)
-mkdir -p "$(dirname "$OUT")"
-stage_base
-stage_root
-stage_disk
-log "done in $(( $(date +%s) - T0 )) s"
+# All in functions, called from the last line: bash has read the whole file
+# before anything runs (editing it during a build cannot change that build).
+main() {
+    [ "$(id -u)" = 0 ] || { echo "build.sh: needs root (chroot, file owners in the image)" >&2; exit 1; }
+    T0=$(date +%s)
+    mkdir -p "$(dirname "$OUT")"
+    stage_base
+    stage_root
+    stage_disk
+    log "done in $(( $(date +%s) - T0 )) s"
+}
+main; exit $?

@@ -53,10 +53,13 @@ ip link set can1 down 2>/dev/null
 check can1_up sh -c 'ip link set can1 type can bitrate 1000000 restart-ms 100 && ip link set can1 txqueuelen 128 up'
 # QEMU's bus carries a frame the moment it is written (no bit time): a burst
 # (seven nodes answering one SDO round) overruns the receiving SJA1000's
-# 64-byte FIFO. A token bucket gives every frame about its wire time at
-# 1 Mbit/s (as tests/vcan/kvaser.sh does); a real bus needs none of this.
+# 64-byte FIFO (4 frames of 8 bytes) whenever the guest, under TCG on a
+# loaded machine, takes its interrupt later than 4 frames' time. A token
+# bucket spaces the frames (16 bytes each in the kernel) by 500 us, so the
+# guest has 2 ms; at 1 Mbit/s tests/vcan/kvaser.sh's 128 us were not enough
+# here (SDO answers lost, rx_over_errors). A real bus needs none of this.
 for i in can0 can1; do
-    check "${i}_paced" tc qdisc replace dev "$i" root tbf rate 1mbit burst 16 limit 1600
+    check "${i}_paced" tc qdisc replace dev "$i" root tbf rate 256kbit burst 16 limit 1600
 done
 
 # ---- the service, at a rate TCG can keep, commands over loopback DDS ------------------------
