@@ -226,4 +226,4 @@ $(ASANOBJ)/%.o: %.cpp
 -include $(sort $(wildcard mk/*.mk))
 
 # build/image/ holds the image's root file system (etc/*.d, ...): not ours, not searched.
--include $(shell find $(BUILD) -path $(BUILD)/image -prune -o -name '*.d' -print 2>/dev/null)
+-include $(shell find $(BUILD) -path $(BUILD)/image -prune -o -name '*.d' -type f -print 2>/dev/null)
