@@ -19,28 +19,15 @@ IMAGE          := $(BUILD)/image/modicas-rt.img
 IMAGE_DEBS     ?=
 IMAGE_SIZE_MIB ?= 2048
 
-.PHONY: image image-test image-standin-debs
+.PHONY: image image-test
 
-# Without a `deb` rule (this branch before the packaging lands) the image
-# takes stand-in packages made from build/bin (tests/image/standin-debs.sh)
-# and says so.
 image: deps
 ifeq ($(IMAGE_DEBS),)
-	@if $(MAKE) --no-print-directory -n deb >/dev/null 2>&1; then \
-	  $(MAKE) --no-print-directory deb && \
-	  bash scripts/image/build.sh --debs $(BUILD)/deb --size $(IMAGE_SIZE_MIB); \
-	else \
-	  echo "image: no 'make deb' in this tree: stand-in packages from build/bin (not a release)"; \
-	  $(MAKE) --no-print-directory image-standin-debs && \
-	  bash scripts/image/build.sh --debs $(BUILD)/image/standin-debs --size $(IMAGE_SIZE_MIB); \
-	fi
+	@$(MAKE) --no-print-directory deb
+	bash scripts/image/build.sh --debs $(BUILD)/deb --size $(IMAGE_SIZE_MIB)
 else
 	bash scripts/image/build.sh --debs $(IMAGE_DEBS) --size $(IMAGE_SIZE_MIB)
 endif
-
-image-standin-debs: $(BIN)/modicasd $(BIN)/modicas $(BIN)/pa10-sim
-	rm -rf $(BUILD)/image/standin-debs
-	bash tests/image/standin-debs.sh $(BUILD)/image/standin-debs $(BIN) >/dev/null
 
 image-test: $(BIN)/can_load
 	@[ -f $(IMAGE) ] || $(MAKE) --no-print-directory image

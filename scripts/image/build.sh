@@ -125,7 +125,7 @@ stage_root() {
     : > "$ROOT/etc/machine-id"
     rm -f "$ROOT/var/lib/dbus/machine-id" "$ROOT"/etc/ssh/ssh_host_*
     ln -sf /usr/share/zoneinfo/Etc/UTC "$ROOT/etc/localtime"; echo Etc/UTC > "$ROOT/etc/timezone"
-    in_root sh -ec 'systemctl enable systemd-networkd.service modicas-firstboot.service
+    in_root sh -ec 'systemctl enable systemd-networkd.service modicas-firstboot.service serial-getty@ttyS0.service
         systemctl disable systemd-networkd-wait-online.service 2>/dev/null || true
         if [ -f /lib/systemd/system/modicasd.service ]; then systemctl enable modicasd.service
         else echo "build.sh: the packages installed no modicasd.service" >&2; exit 1; fi'
