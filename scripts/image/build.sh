@@ -127,6 +127,12 @@ stage_root() {
     ln -sf /usr/share/zoneinfo/Etc/UTC "$ROOT/etc/localtime"; echo Etc/UTC > "$ROOT/etc/timezone"
     in_root sh -ec 'systemctl enable systemd-networkd.service modicas-firstboot.service serial-getty@ttyS0.service
         systemctl disable systemd-networkd-wait-online.service 2>/dev/null || true
+        # nothing that downloads, upgrades, scrubs or trims by itself next to
+        # the arm (updates are done by hand: docs/deployment.md, "Updating")
+        systemctl mask apt-daily.timer apt-daily-upgrade.timer e2scrub_all.timer \
+            e2scrub_reap.service fstrim.timer man-db.timer dpkg-db-backup.timer 2>/dev/null
+        # systemd-networkd configures the network; ifupdown would only raise lo
+        apt-get purge -y -q ifupdown >/dev/null
         if [ -f /lib/systemd/system/modicasd.service ]; then systemctl enable modicasd.service
         else echo "build.sh: the packages installed no modicasd.service" >&2; exit 1; fi'
     # the partitions by their GPT ids (stage_disk gives them these). The

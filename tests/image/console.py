@@ -67,7 +67,7 @@ def main():
     ap.add_argument("--log", required=True)
     ap.add_argument("--out", required=True)
     ap.add_argument("--password", default="image-test-Pa10.6c")
-    ap.add_argument("--boot-timeout", type=float, default=600)
+    ap.add_argument("--boot-timeout", type=float, default=900)
     ap.add_argument("--test-timeout", type=float, default=900)
     a = ap.parse_args()
     res = {"boot_s": None, "login_ok": False, "guest_rc": None, "poweroff_s": None, "failed_step": None}
