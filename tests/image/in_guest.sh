@@ -110,7 +110,8 @@ cp /tmp/candump.log "$out/candump.log"
 if modicasd --help 2>&1 | grep -q -- '--check-rt'; then
     modicasd --config /etc/modicas/modicasd.ini --check-rt --json > "$out/check_rt.json" 2> "$out/check_rt.err"
     echo $? > "$out/check_rt_rc"
-    modicasd --config /etc/modicas/modicasd.ini --check-rt > "$out/check_rt.txt" 2>&1
+    quick=""; modicasd --help 2>&1 | grep -q -- '--check-seconds' && quick="--check-seconds 0"
+    modicasd --config /etc/modicas/modicasd.ini --check-rt $quick > "$out/check_rt.txt" 2>&1
 else
     echo absent > "$out/check_rt_rc"
 fi
