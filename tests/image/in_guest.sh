@@ -78,7 +78,9 @@ systemctl reset-failed modicasd.service
 candump -L -r 8388608 'can1,0:0,#FFFFFFFF' > /tmp/candump.log 2>/dev/null &
 cd_pid=$!
 rm -f /tmp/sim.ready
-pa10-sim --can can1 --sync-timeout 2 --ready /tmp/sim.ready -v 2> "$out/pa10-sim.err" &
+# pa10-sim at SCHED_FIFO 70, as the vcan realtime case: the drives must answer SDOs within
+# modicasd's 500 ms in a guest that TCG on a loaded machine runs many times slower
+pa10-sim --can can1 --priority 70 --sync-timeout 2 --ready /tmp/sim.ready -v 2> "$out/pa10-sim.err" &
 sim_pid=$!
 for _ in $(seq 100); do [ -e /tmp/sim.ready ] && break; sleep 0.2; done
 check pa10_sim_ready test -e /tmp/sim.ready
