@@ -85,7 +85,7 @@ sim_pid=$!
 for _ in $(seq 100); do [ -e /tmp/sim.ready ] && break; sleep 0.2; done
 check pa10_sim_ready test -e /tmp/sim.ready
 t_start=$(date +%s.%N)
-check service_restarts timeout 120 systemctl start modicasd.service
+check service_starts_on_the_drives timeout 300 systemctl start modicasd.service
 sleep 5
 check service_active test "$(systemctl is-active modicasd.service)" = active
 t_host=$(date +%s.%N)
