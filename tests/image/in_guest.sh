@@ -9,9 +9,9 @@
 # What it does: both kvaser_pci controllers (one emulated bus) are there
 # with the SJA1000 driver; can0 was brought up by the image (service) at
 # 1 Mbit/s; can1 is brought up here for pa10-sim; modicasd.service, enabled
-# and started at boot, is restarted at 100 Hz (TCG is many times slower than
+# and started at boot, is restarted at 50 Hz (TCG is many times slower than
 # a PC) and drives pa10-sim through can0 -> QEMU's bus -> can1; the modicas
-# CLI of modicas-host runs a PTP there and back and GETs; check-rt if
+# CLI of modicas-host runs a PTP away from the start pose and GETs; check-rt if
 # modicasd has it.
 set -u
 out=$1
@@ -70,7 +70,7 @@ export CYCLONEDDS_URI=file:///run/modicas-test/cyclonedds.xml
 printf '[Service]\nEnvironment=CYCLONEDDS_URI=%s\n' "$CYCLONEDDS_URI" \
     > /run/systemd/system/modicasd.service.d/50-image-test.conf
 cp /etc/modicas/modicasd.ini "$out/modicasd.ini.orig"
-sed -i -e 's/^rate_hz *=.*/rate_hz = 100 ; image test under TCG/' /etc/modicas/modicasd.ini
+sed -i -e 's/^rate_hz *=.*/rate_hz = 50 ; image test under TCG/' /etc/modicas/modicasd.ini
 # the host's liveliness lease: TCG stalls a guest process for longer than the default 0.5 s
 echo 'MODICASD_ARGS="--host-lease 5"' > /etc/default/modicasd
 systemctl daemon-reload

@@ -64,14 +64,15 @@ try:
 except (OSError, ValueError):
     pass
 checks.insert(0, {"name": "console_login", "ok": bool(con.get("login_ok")), "line": "console login (root, forced password change)"})
-# the PTP ended at home: GET joints against the commanded pose (tolerance as the vcan realtime case)
-home = [0, 30, 90, 0, 60, 0]
+# the PTP's goal (tests/image/ptp.txt; pa10-sim starts at 0 30 90 0 60 0, so a PTP
+# that never ran fails this): GET joints against it (tolerance as the vcan realtime case)
+home = [10, 20, 80, 10, 50, 10]
 try:
     q = json.loads(read("get_joints.json"))["q_deg"]
     err = max(abs(a - b) for a, b in zip(q, home))
-    checks.append({"name": "get_joints_at_home", "ok": len(q) == 6 and err < 0.06, "line": f"GET joints {q}, max |q - home| = {err:.4f} deg"})
+    checks.append({"name": "get_joints_at_the_ptp_goal", "ok": len(q) == 6 and err < 0.06, "line": f"GET joints {q}, max |q - goal| = {err:.4f} deg"})
 except (ValueError, KeyError, TypeError):
-    checks.append({"name": "get_joints_at_home", "ok": False, "line": "GET joints: no JSON"})
+    checks.append({"name": "get_joints_at_the_ptp_goal", "ok": False, "line": "GET joints: no JSON"})
 load = None
 if load_path != "null":
     lj = json.load(open(load_path))
