@@ -59,7 +59,7 @@ check can1_up sh -c 'ip link set can1 type can bitrate 1000000 restart-ms 100 &&
 # guest has 2 ms; at 1 Mbit/s tests/vcan/kvaser.sh's 128 us were not enough
 # here (SDO answers lost, rx_over_errors). A real bus needs none of this.
 for i in can0 can1; do
-    check "${i}_paced" tc qdisc replace dev "$i" root tbf rate 256kbit burst 16 limit 1600
+    check "${i}_paced" tc qdisc replace dev "$i" root tbf rate 128kbit burst 16 limit 1600
 done
 
 # ---- the service, at a rate TCG can keep, commands over loopback DDS ------------------------
@@ -70,7 +70,7 @@ export CYCLONEDDS_URI=file:///run/modicas-test/cyclonedds.xml
 printf '[Service]\nEnvironment=CYCLONEDDS_URI=%s\n' "$CYCLONEDDS_URI" \
     > /run/systemd/system/modicasd.service.d/50-image-test.conf
 cp /etc/modicas/modicasd.ini "$out/modicasd.ini.orig"
-sed -i -e 's/^rate_hz *=.*/rate_hz = 50 ; image test under TCG/' /etc/modicas/modicasd.ini
+sed -i -e 's/^rate_hz *=.*/rate_hz = 25 ; image test under TCG/' /etc/modicas/modicasd.ini
 # the host's liveliness lease: TCG stalls a guest process for longer than the default 0.5 s
 echo 'MODICASD_ARGS="--host-lease 5"' > /etc/default/modicasd
 systemctl daemon-reload
