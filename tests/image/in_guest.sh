@@ -9,7 +9,7 @@
 # What it does: both kvaser_pci controllers (one emulated bus) are there
 # with the SJA1000 driver; can0 was brought up by the image (service) at
 # 1 Mbit/s; can1 is brought up here for pa10-sim; modicasd.service, enabled
-# and started at boot, is restarted at 50 Hz (TCG is many times slower than
+# and started at boot, is restarted at 25 Hz (TCG is many times slower than
 # a PC) and drives pa10-sim through can0 -> QEMU's bus -> can1; the modicas
 # CLI of modicas-host runs a PTP away from the start pose and GETs; check-rt if
 # modicasd has it.
@@ -55,8 +55,8 @@ check can1_up sh -c 'ip link set can1 type can bitrate 1000000 restart-ms 100 &&
 # (seven nodes answering one SDO round) overruns the receiving SJA1000's
 # 64-byte FIFO (4 frames of 8 bytes) whenever the guest, under TCG on a
 # loaded machine, takes its interrupt later than 4 frames' time. A token
-# bucket spaces the frames (16 bytes each in the kernel) by 500 us, so the
-# guest has 2 ms; at 1 Mbit/s tests/vcan/kvaser.sh's 128 us were not enough
+# bucket spaces the frames (16 bytes each in the kernel) by 1 ms (128 kbit/s), so the
+# guest has 4 ms; at 1 Mbit/s tests/vcan/kvaser.sh's 128 us were not enough
 # here (SDO answers lost, rx_over_errors). A real bus needs none of this.
 for i in can0 can1; do
     check "${i}_paced" tc qdisc replace dev "$i" root tbf rate 128kbit burst 16 limit 1600
@@ -70,7 +70,8 @@ export CYCLONEDDS_URI=file:///run/modicas-test/cyclonedds.xml
 printf '[Service]\nEnvironment=CYCLONEDDS_URI=%s\n' "$CYCLONEDDS_URI" \
     > /run/systemd/system/modicasd.service.d/50-image-test.conf
 cp /etc/modicas/modicasd.ini "$out/modicasd.ini.orig"
-sed -i -e 's/^rate_hz *=.*/rate_hz = 25 ; image test under TCG/' /etc/modicas/modicasd.ini
+sed -i -e 's/^rate_hz *=.*/rate_hz = 25 ; image test under TCG/' \
+    -e 's/^hpl_nav_timeout_ms *=.*/hpl_nav_timeout_ms = 0 ; no camera on pa10_can; 25 Hz is below its floor/' /etc/modicas/modicasd.ini
 # the host's liveliness lease: TCG stalls a guest process for longer than the default 0.5 s
 echo 'MODICASD_ARGS="--host-lease 5"' > /etc/default/modicasd
 systemctl daemon-reload
