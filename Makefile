@@ -317,4 +317,5 @@ all: $(PROGRAMS) $(HAL_MODULES) $(MODEL_FILES)
 bench-run: $(BENCH_STEPS)
 $(PROGRAMS): | $(MODEL_FILES)
 
--include $(shell find $(BUILD) -name '*.d' -type f 2>/dev/null)
+# build/image/ holds the image's root file system (etc/*.d, ...): not ours, not searched.
+-include $(shell find $(BUILD) -path $(BUILD)/image -prune -o -name '*.d' -type f -print 2>/dev/null)

@@ -50,6 +50,11 @@ DEB_PACKAGES=(
   lintian             # make deb-test: the packages checked
   file                # scripts/mkdeb.sh: which staged files are ELF
   systemd             # make deb-test: systemd-analyze verify of modicasd.service
+  mmdebstrap          # make image: the Debian root of the RT PC's image
+  fdisk               # make image: sfdisk (the image's GPT)
+  mtools              # make image: the EFI system partition without mounting
+  dosfstools          # make image: mkfs.vfat
+  ovmf                # make image-test: UEFI firmware for QEMU
 )
 
 # PyPI: NAME or NAME==VERSION (a pinned one is reinstalled if another version
