@@ -51,13 +51,31 @@ ip -details link show can0 > "$out/can0.boot.txt" 2>&1
 check can0_up_1mbit_by_the_image sh -c "grep -q 'state UP\|,UP' $out/can0.boot.txt && grep -q 'bitrate 1000000' $out/can0.boot.txt"
 ip link set can1 down 2>/dev/null
 check can1_up sh -c 'ip link set can1 type can bitrate 1000000 restart-ms 100 && ip link set can1 txqueuelen 128 up'
-# QEMU's bus carries a frame the moment it is written (no bit time): a burst
-# (seven nodes answering one SDO round) overruns the receiving SJA1000's
-# 64-byte FIFO (4 frames of 8 bytes) whenever the guest, under TCG on a
-# loaded machine, takes its interrupt later than 4 frames' time. A token
-# bucket spaces the frames (16 bytes each in the kernel) by 1 ms (128 kbit/s), so the
-# guest has 4 ms; at 1 Mbit/s tests/vcan/kvaser.sh's 128 us were not enough
-# here (SDO answers lost, rx_over_errors). A real bus needs none of this.
+# QEMU's bus carries a frame the moment it is written (no bit time): the
+# receiving SJA1000's 64-byte FIFO (4-5 frames) overruns whenever the guest,
+# under TCG, takes its interrupt late. As the vcan VM's SJA1000 cases do
+# (tests/vcan/kvaser.sh): both controllers' interrupts, the service and
+# pa10-sim on one vCPU (CPU 1), so that an interrupt is taken as soon as a
+# frame is written; and the bus in lockstep (the master sends the next SYNC
+# once every drive has answered the last one), since TCG cannot keep a real
+# period. (A token-bucket qdisc spacing the frames was tried before: the
+# PTP still latched DRIVE faults.) A real bus and a real PC need none of this.
+# On PREEMPT_RT the handlers are threads (irq/N-canX, SCHED_FIFO 50): pa10-sim
+# at 70 would keep them off the CPU while it answers a SYNC with a burst of
+# TPDOs, so they go to 90, above every program (as on a real RT PC: the CAN
+# controller's interrupt thread above the cycle).
+for i in can0 can1; do
+    irq=$(cat "/sys/class/net/$i/device/irq")
+    check "${i}_irq_on_cpu1" sh -c "echo 2 > /proc/irq/$irq/smp_affinity"
+    for t in $(pgrep "^irq/$irq-"); do
+        check "${i}_irq_thread_fifo90" chrt -f -p 90 "$t"
+    done
+done
+# Still, one controller's interrupt thread sends a whole burst (pa10-sim's
+# TPDOs for a SYNC) before the other's drains its FIFO (both at 90, FIFO
+# order): a token bucket spaces the frames (16 bytes each in the kernel) by
+# 1 ms (128 kbit/s), so the receiver has 4 ms before its FIFO is full; the
+# lockstep master waits for the slower bus (15.5 frames per cycle: 25 Hz).
 for i in can0 can1; do
     check "${i}_paced" tc qdisc replace dev "$i" root tbf rate 128kbit burst 16 limit 1600
 done
@@ -67,10 +85,13 @@ systemctl stop modicasd.service
 mkdir -p /run/modicas-test /run/systemd/system/modicasd.service.d
 cp "$share/cyclonedds-loopback.xml" /run/modicas-test/cyclonedds.xml
 export CYCLONEDDS_URI=file:///run/modicas-test/cyclonedds.xml
-printf '[Service]\nEnvironment=CYCLONEDDS_URI=%s\n' "$CYCLONEDDS_URI" \
+printf '[Service]\nEnvironment=CYCLONEDDS_URI=%s\nCPUAffinity=1\n' "$CYCLONEDDS_URI" \
     > /run/systemd/system/modicasd.service.d/50-image-test.conf
 cp /etc/modicas/modicasd.ini "$out/modicasd.ini.orig"
 sed -i -e 's/^rate_hz *=.*/rate_hz = 25 ; image test under TCG/' \
+    -e 's/^clock *=.*/clock = sim ; image test under TCG: lockstep with the drives/' \
+    -e 's/^pace *=.*/pace = 1/' \
+    -e 's/^can *= *can0.*/can = can0,lockstep ; image test under TCG/' \
     -e 's/^hpl_nav_timeout_ms *=.*/hpl_nav_timeout_ms = 0 ; no camera on pa10_can; 25 Hz is below its floor/' /etc/modicas/modicasd.ini
 # the host's liveliness lease: TCG stalls a guest process for longer than the default 0.5 s
 echo 'MODICASD_ARGS="--host-lease 5"' > /etc/default/modicasd
@@ -81,7 +102,7 @@ cd_pid=$!
 rm -f /tmp/sim.ready
 # pa10-sim at SCHED_FIFO 70, as the vcan realtime case: the drives must answer SDOs within
 # modicasd's 500 ms in a guest that TCG on a loaded machine runs many times slower
-pa10-sim --can can1 --priority 70 --sync-timeout 2 --ready /tmp/sim.ready -v 2> "$out/pa10-sim.err" &
+taskset -c 1 pa10-sim --can can1 --lockstep --priority 70 --sync-timeout 2 --ready /tmp/sim.ready -v 2> "$out/pa10-sim.err" &
 sim_pid=$!
 for _ in $(seq 100); do [ -e /tmp/sim.ready ] && break; sleep 0.2; done
 check pa10_sim_ready test -e /tmp/sim.ready
