@@ -66,9 +66,10 @@ INC_sim_hal/pa10-sim := -Ihal/include -Ihal -Iproto -Isim_hal/pa10-sim
 INC_EVERYTHING       := -Ifirmware -Ihal/include -Ihal -Iproto -Isim_hal
 INC_tests            := $(INC_EVERYTHING)
 INC_bench            := $(INC_EVERYTHING)
-# host_tools and proto: their own CPPFLAGS (HOST_CPPFLAGS in mk/dds.mk,
-# EXP_CPPFLAGS in mk/experiments.mk, PROTO_CPPFLAGS), nothing added here.
-INC_host_tools       :=
+# host_tools and proto: what HOST_CPPFLAGS (mk/dds.mk) and PROTO_CPPFLAGS
+# allow (the objects also set those; the sanitizer builds take these);
+# host_tools/experiments adds the firmware's set (EXP_CPPFLAGS).
+INC_host_tools       := -Iproto -Ihost_tools/lib -I$(BUILD)/hostinc
 INC_proto            := -Iproto
 inc_dir_ = $(patsubst %/,%,$(dir $(1)))
 inc_of   = $(if $(INC_$(call inc_dir_,$(1))),$(INC_$(call inc_dir_,$(1))),$(INC_$(firstword $(subst /, ,$(1)))))

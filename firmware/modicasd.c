@@ -151,7 +151,10 @@ static int run_check_rt(const modicas_config *cfg, double seconds, int json)
     e.late_p99_max_s = 0.05 * e.period_s;
     e.late_max_max_s = 0.20 * e.period_s;
     e.measure_s = seconds;
-    e.can_iface = strcmp(cfg->hal, "pa10_can") == 0 ? cfg->can_iface : NULL;
+    /* [hal] can is IFACE[,options]: the interface is what precedes a ',' */
+    char iface[CFG_HAL_NAME_LEN];
+    snprintf(iface, sizeof(iface), "%.*s", (int)strcspn(cfg->can_iface, ","), cfg->can_iface);
+    e.can_iface = strcmp(cfg->hal, "pa10_can") == 0 ? iface : NULL;
     e.can_bitrate = (uint32_t)cfg->can_bitrate;
     e.can_data_bitrate = (uint32_t)cfg->can_data_bitrate;
     e.can_restart_ms = (uint32_t)cfg->can_restart_ms;

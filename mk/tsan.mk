@@ -75,6 +75,7 @@ $(TSANOBJ)/firmware/comm/comm_dds.o $(TSAN_MOD_OBJ) $(TSAN_CLI_OBJ) $(TSAN_TEST_
 $(TSANOBJ)/firmware/comm/comm_dds.o: CPPFLAGS += -I$(DDS_GEN)
 $(TSAN_MOD_OBJ): CPPFLAGS += -I$(DDS_GEN) -Ihost_tools/lib
 $(TSAN_CLI_OBJ): CPPFLAGS += -Ihost_tools/lib
+$(TSAN_MOD_OBJ) $(TSAN_CLI_OBJ): | $(HOSTINC)/kin
 # The DDS tests spawn the programs of MODICAS_BIN_DIR: here the TSan ones.
 $(TSAN_TEST_OBJ): CPPFLAGS += -I$(DDS_GEN) -Ihost_tools/lib -DMODICAS_BIN_DIR=\"$(CURDIR)/$(TSANBIN)\"
 

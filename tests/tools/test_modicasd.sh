@@ -95,9 +95,9 @@ assert j["checks"]["control_cpu"]["verdict"] == "fail", "rt_cpu = -1 is not read
 L = j["latency"]
 assert L["measured"] and L["samples"] == 200 and 0 <= L["p50_s"] <= L["p99_s"] <= L["max_s"] + 1e-6, L
 PY
-printf '[executive]\nrt_cpu = 0\n[hal]\ninstance = pa10_can\ncan = lo\n' >"$TMP/crt.ini"
+printf '[executive]\nrt_cpu = 0\n[hal]\ninstance = pa10_can\ncan = lo,lockstep\n' >"$TMP/crt.ini"
 "$BIN" --config "$TMP/crt.ini" --check-rt --check-seconds 0 >"$TMP/crt.txt" 2>&1; rc=$?
-[ $rc -eq 1 ] && grep -q "^can_link *fail.*not a controller" "$TMP/crt.txt" && grep -q "^not ready: .*can_link" "$TMP/crt.txt" \
+[ $rc -eq 1 ] && grep -q "^can_link *fail  lo: kind (none) (not a controller)" "$TMP/crt.txt" && grep -q "^not ready: .*can_link" "$TMP/crt.txt" \
   && grep -q "^wakeup_latency *skip" "$TMP/crt.txt" && ok || bad "check-rt on lo: rc $rc $(cat "$TMP/crt.txt")"
 "$BIN" --check-rt --check-seconds -1 >/dev/null 2>&1; [ $? -eq 2 ] && ok || bad "--check-seconds -1 not exit 2"
 "$BIN" --json --hal ideal --max-time 0.01 >/dev/null 2>&1; [ $? -eq 2 ] && ok || bad "--json without --check-rt not exit 2"
