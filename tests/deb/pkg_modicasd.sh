@@ -37,8 +37,13 @@ fi
 "$md" "$@" &
 pid=$!
 trap 'kill $pid 2>/dev/null' TERM INT
-sleep 1
-cp "/proc/$pid/maps" "$dir/maps.txt" 2>/dev/null
+# Its maps while it runs, the last complete copy kept (a run on a quiet
+# machine lasts well under a second: a single copy after a fixed sleep
+# found it gone; a zombie's maps are empty and do not replace a copy).
+while kill -0 "$pid" 2>/dev/null; do
+  cp "/proc/$pid/maps" "$dir/maps.tmp" 2>/dev/null && [ -s "$dir/maps.tmp" ] && mv "$dir/maps.tmp" "$dir/maps.txt"
+  sleep 0.02
+done
 wait $pid
 rc=$?
 mapped=$(grep -Eio 'lib(mujoco|EGL|OpenGL|png)[^ /]*' "$dir/maps.txt" 2>/dev/null | sort -u | tr '\n' ' ')
