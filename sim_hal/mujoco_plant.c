@@ -817,8 +817,10 @@ static int plant_nav_read(hal_instance *inst, hal_nav_frame *f)
             mju_copy3(f->body[b].p, c->p[b]);
             mju_copy4(f->body[b].q, c->q[b]);
             f->body[b].valid = 1;
+            f->body[b].status = HAL_NAV_B_VALID;
         }
         f->n_bodies = 2;
+        f->frame_number = k;
         f->stamp_ns = c->stamp_ns;
         f->seq = k;
         s->nav_read_seq = k;

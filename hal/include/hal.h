@@ -99,17 +99,41 @@ typedef struct {
 
 /* ---- Navigation system ------------------------------------------------------ */
 
+/* The rigid bodies (RBs) a navigation instance reports, by index into
+ * hal_nav_frame.body: the robot's RB on the flange, the patient's RB, the
+ * pointer. An NDI tracker's port handles are mapped to these in the order
+ * the tools were loaded (docs/navigation.md). */
+enum hal_nav_index {
+    HAL_NAV_ROBOT = 0,
+    HAL_NAV_PATIENT = 1,
+    HAL_NAV_POINTER = 2
+};
+
+/* Per-body status bits (hal_nav_body.status). */
+enum hal_nav_body_bits {
+    HAL_NAV_B_VALID = 1u << 0,          /* pose measured this frame (= valid) */
+    HAL_NAV_B_MISSING = 1u << 1,        /* not seen (occluded markers, too few markers) */
+    HAL_NAV_B_OUT_OF_VOLUME = 1u << 2,  /* outside the measurement volume */
+    HAL_NAV_B_PARTIAL = 1u << 3,        /* partly out of volume (pose still given) */
+    HAL_NAV_B_DISABLED = 1u << 4        /* the tool is not loaded / enabled */
+};
+
 typedef struct {
     double p[3];                    /* position in the camera frame [m] */
     double q[4];                    /* orientation w, x, y, z */
-    uint8_t valid;
+    uint8_t valid;                  /* 1: p, q measured in this frame */
+    uint32_t status;                /* hal_nav_body_bits */
+    double rms;                     /* the marker fit's RMS error [m] (0 if unknown) */
+    uint16_t handle;                /* the tracker's port handle (0: none) */
 } hal_nav_body;
 
 typedef struct {
-    hal_nav_body body[HAL_NAV_MAX_BODIES]; /* 0: tool marker, 1: patient marker */
+    hal_nav_body body[HAL_NAV_MAX_BODIES]; /* hal_nav_index */
     uint32_t n_bodies;
-    uint64_t stamp_ns;              /* when the camera took the frame */
+    uint64_t stamp_ns;              /* when the camera took the frame (executive clock) */
     uint32_t seq;                   /* increments with every new frame */
+    uint32_t frame_number;          /* the camera's own frame counter (0 if none) */
+    uint32_t system_status;         /* the tracker's system status word (NDI BX; 0 if none) */
 } hal_nav_frame;
 
 /* ---- Simulation-only services (sim_hal) ------------------------------------- */
@@ -171,6 +195,9 @@ typedef struct {
     double nav_rate_hz;             /* default 60 */
     double nav_noise_sigma;         /* [m] */
     double nav_latency;             /* [s] */
+    const char *nav_addr;           /* HOST:PORT of an NDI tracker (instance ndi) */
+    const char *nav_tool_files[HAL_NAV_MAX_BODIES]; /* tool definition files (.rom) for
+                                       PVWR, in hal_nav_index order; NULL: none */
     /* tool on the handle, for a plant that models it */
     double tool_mass;               /* [kg] */
     double tool_com[3];             /* in the flange frame [m] */
