@@ -13,6 +13,12 @@
 /* the command carries the table from the CPM to the cycle */
 _Static_assert(CMD_LIN_KNOTS == LIN_KNOTS, "LIN_KNOTS and CMD_LIN_KNOTS differ");
 
+/* The fraction of qd_max and qdd_max the plan gives the path's motion:
+ * the rest is the feedback's, the table's interpolation's and the bins'
+ * (a bin's mean slope is below its peak). */
+#define LIN_PLAN_VEL 0.8
+#define LIN_PLAN_ACC 0.4
+
 double lin_duration(const ctl_params *p, double L, double theta)
 {
     /* peak of s' is 1.5 / T, peak of |s''| is 6 / T^2 */
@@ -198,6 +204,24 @@ static int ik(const ctl_params *p, const pa10_fk *fk, const kin_vec6 *x, kin_vec
     kin_adjoint_params ap;
     const double band = p->adj_wrist_band < LIN_WRIST_BAND ? p->adj_wrist_band : LIN_WRIST_BAND;
     ctl_adjoint_loop_params(p, band, p->adj_type_b_tol, p->adj_a_self, &ap);
+    /* (6.52) bounds ||qdot|| by k_lim |x| (7.9 rad per m of the command):
+     * for the guidance a bound relative to the hand's push, but along a
+     * planned line it makes the TCP crawl behind its reference where the
+     * wrist must turn fast (near W2 = 0 a line needs up to ~300 rad of W1
+     * per m), however slow the time law makes the reference. The time law
+     * keeps every joint within LIN_PLAN_VEL qd_max there; (6.52) stays as
+     * a backstop at the larger of k_lim |x| and what W1 and W3 together
+     * may do at that fraction of their limits, LIN_PLAN_VEL sqrt(2)
+     * min(qd_max W1, W3) (the direction kept: the TCP lags, on the line). */
+    {
+        const double v = kin_v6_norm(x);
+        const double ww = p->qd_max[3] < p->qd_max[5] ? p->qd_max[3] : p->qd_max[5];
+        const double qn = LIN_PLAN_VEL * sqrt(2.0) * ww;
+        if (v > 0.0 && ap.v_max > 0.0 && qn > ap.qdot_max / ap.v_max * v) {
+            ap.qdot_max = qn;
+            ap.v_max = v;
+        }
+    }
     return pa10_ik_adjoint_step(&p->kin, fk, PA10_POINT_TCP, &ap, x, qd, ai, adj) == KIN_OK
                ? CTL_OK
                : CTL_E_KIN;
@@ -593,7 +617,193 @@ static int lower_rate(lin_state *s, double sv, double need)
     return lowered;
 }
 
-/* The path check: plans the time law (lin.h) by simulation. */
+/* ---- the time law's plan: a time-optimal rate along s ------------------ */
+
+/* s of the cubic -> its u = tau / T (the inverse of 3 u^2 - 2 u^3). */
+static double cubic_u(double sv)
+{
+    if (!(sv > 0.0))
+        return 0.0;
+    if (sv >= 1.0)
+        return 1.0;
+    return 0.5 - sin(asin(1.0 - 2.0 * sv) / 3.0);
+}
+
+/* The path's geometry, what the plan needs: per bin of s, the joints'
+ * path derivative dq/ds (the mean over the bin, signed and absolute),
+ * measured by running the law along the whole line on an ideal arm with
+ * nothing limited (the joints' speed and acceleration, the adjoint's
+ * restriction (6.52)): the joint path the line takes, which does not
+ * depend on the speed. The self-motion's cycles (type A, the TCP
+ * standing) are left out: their time is the self-motion's own (lin.h).
+ * Also the closest approach to the shoulder and elbow singularities.
+ * Returns CTL_OK, or CTL_E_UNREACHABLE / CTL_E_PATH_LIMIT (in why) if even
+ * the unlimited law cannot follow the line. */
+#define LIN_BINS (4 * (LIN_KNOTS - 1))
+typedef struct {
+    double g[LIN_BINS][CTL_NJ];  /* sum |dq_i| in the bin [rad] */
+    double gs[LIN_BINS][CTL_NJ]; /* sum dq_i in the bin [rad] */
+    double ds[LIN_BINS];         /* the progress s made in the bin */
+    double min_shoulder, min_arm;
+    double self_s;               /* time of the self-motion's cycles [s] */
+} lin_geometry;
+
+static int path_geometry(const lin_state *s0, const ctl_params *p, const ctl_joint_state *js,
+                         double h, lin_geometry *g, char *why, size_t why_len)
+{
+    ctl_params pg = *p; /* nothing limited but the self-motion's speed */
+    pg.adj.qdot_max = 1e9;
+    for (int i = 0; i < CTL_NJ; i++)
+        pg.qdd_max[i] = 1e9;
+    lin_state s = *s0;
+    s.n_rate = 0; /* r = 1 */
+    kin_adjoint_state_init(&s.adj);
+    memset(g, 0, sizeof *g);
+    g->min_shoulder = INFINITY;
+    g->min_arm = INFINITY;
+    double q[CTL_NJ];
+    memcpy(q, js->q, sizeof q);
+    const double n_max = (s.T + 2.0 * M_PI / (0.5 * p->qd_max[3]) + 4.0) / h + 2.0;
+    double tau = 0.0, s_act = 0.0;
+    pa10_fk fk;
+    pa10_singularity sg;
+    for (long k = 0; tau < s.T && k < (long)n_max; k++) {
+        if (pa10_fk_compute(&p->kin, q, &fk) != KIN_OK)
+            return ctl_reject(why, why_len, CTL_E_UNREACHABLE, "LIN: path diverges");
+        pa10_singularities(&p->kin, &fk, &sg);
+        if (sg.dist_shoulder < g->min_shoulder)
+            g->min_shoulder = sg.dist_shoulder;
+        if (sg.dist_arm < g->min_arm)
+            g->min_arm = sg.dist_arm;
+        kin_vec6 qd;
+        double r;
+        if (law(&s, &pg, &fk, tau, h, &s.adj, NULL, &qd, &r) != CTL_OK)
+            return ctl_reject(why, why_len, CTL_E_UNREACHABLE,
+                              "LIN: inverse kinematics failed at s = %.3f", s_act);
+        for (int i = 0; i < CTL_NJ; i++) {
+            q[i] += qd.v[i] * h;
+            const double lo = p->q_min[i] + p->q_margin, hi = p->q_max[i] - p->q_margin;
+            if (q[i] > hi || q[i] < lo)
+                return ctl_reject(why, why_len, CTL_E_PATH_LIMIT,
+                                  "LIN: joint %s would reach %.2f deg, outside [%.2f, %.2f] "
+                                  "deg, at s = %.3f of the line",
+                                  ctl_joint_name(i), q[i] / CTL_DEG, lo / CTL_DEG, hi / CTL_DEG,
+                                  s_act);
+        }
+        memcpy(s.qd_prev, qd.v, sizeof s.qd_prev);
+        /* the TCP's progress along the line after the step */
+        double s_new = s_act;
+        if (pa10_fk_compute(&p->kin, q, &fk) == KIN_OK && s.L > 0.0) {
+            kin_vec3 d;
+            kin_v3_sub(&fk.base_T_tcp.p, &s.p0, &d);
+            double along = 0.0;
+            for (int i = 0; i < 3; i++)
+                along += d.v[i] * (s.p1.v[i] - s.p0.v[i]) / s.L;
+            s_new = along / s.L;
+        } else if (s.L == 0.0) {
+            s_new = profile(s.T, tau + h * r, NULL);
+        }
+        if (r == 0.0) {
+            g->self_s += h;
+        } else {
+            const double sm = 0.5 * (s_act + s_new);
+            int b = (int)floor(sm * LIN_BINS);
+            b = b < 0 ? 0 : b > LIN_BINS - 1 ? LIN_BINS - 1 : b;
+            for (int i = 0; i < CTL_NJ; i++) {
+                g->g[b][i] += fabs(qd.v[i]) * h;
+                g->gs[b][i] += qd.v[i] * h;
+            }
+            g->ds[b] += s_new - s_act;
+        }
+        s_act = s_new;
+        tau += h * r;
+    }
+    return CTL_OK;
+}
+
+
+/* The rate table from the geometry: the time-optimal path speed sdot(s)
+ * within the joints' limits (a forward-backward pass over the bins in
+ * u = sdot^2, as in TOPP by numerical integration [Pham 2014]):
+ *     |dq_i/ds| sdot              <= LIN_PLAN_VEL qd_max_i
+ *     |d2q_i/ds2| sdot^2          <= LIN_PLAN_ACC qdd_max_i
+ *     |dq_i/ds| |sddot|           <= LIN_PLAN_ACC qdd_max_i
+ * then r(s) = min(1, sdot(s) / sdot_nom(s)) (sdot_nom the cubic's), each
+ * knot the least r over its two neighbouring intervals (so the linear
+ * interpolation in between stays below it), never below LIN_RATE_MIN. */
+static void plan_rate(const lin_state *s, const ctl_params *p, const lin_geometry *g,
+                      double rate[LIN_KNOTS])
+{
+    const double dsb = 1.0 / LIN_BINS;
+    double slope[LIN_BINS][CTL_NJ], sgn[LIN_BINS][CTL_NJ];
+    for (int b = 0; b < LIN_BINS; b++) {
+        /* a bin the TCP (nearly) did not pass: its neighbour's or none */
+        const double ds = g->ds[b] > 0.05 * dsb ? g->ds[b] : 0.0;
+        for (int i = 0; i < CTL_NJ; i++) {
+            slope[b][i] = ds > 0.0 ? g->g[b][i] / ds : (b > 0 ? slope[b - 1][i] : 0.0);
+            sgn[b][i] = ds > 0.0 ? g->gs[b][i] / ds : (b > 0 ? sgn[b - 1][i] : 0.0);
+        }
+    }
+    double V[LIN_BINS + 1], A[LIN_BINS];
+    for (int b = 0; b < LIN_BINS; b++) {
+        double v2 = INFINITY, a = INFINITY;
+        for (int i = 0; i < CTL_NJ; i++) {
+            /* the bin and its neighbours: the peak lies in one of them */
+            double d1 = slope[b][i];
+            if (b > 0 && slope[b - 1][i] > d1)
+                d1 = slope[b - 1][i];
+            if (b + 1 < LIN_BINS && slope[b + 1][i] > d1)
+                d1 = slope[b + 1][i];
+            const int b0 = b > 0 ? b - 1 : b, b1 = b + 1 < LIN_BINS ? b + 1 : b;
+            const double d2 = b1 > b0 ? fabs(sgn[b1][i] - sgn[b0][i]) / ((b1 - b0) * dsb) : 0.0;
+            if (d1 > 0.0) {
+                const double vl = LIN_PLAN_VEL * p->qd_max[i] / d1;
+                if (vl * vl < v2)
+                    v2 = vl * vl;
+                if (LIN_PLAN_ACC * p->qdd_max[i] / d1 < a)
+                    a = LIN_PLAN_ACC * p->qdd_max[i] / d1;
+            }
+            if (d2 > 0.0 && LIN_PLAN_ACC * p->qdd_max[i] / d2 < v2)
+                v2 = LIN_PLAN_ACC * p->qdd_max[i] / d2;
+        }
+        V[b] = v2;
+        A[b] = a;
+    }
+    /* u at the bin edges: an edge has the smaller limit of its two bins */
+    double u[LIN_BINS + 1];
+    for (int e = 0; e <= LIN_BINS; e++) {
+        double v2 = e < LIN_BINS ? V[e] : V[LIN_BINS - 1];
+        if (e > 0 && V[e - 1] < v2)
+            v2 = V[e - 1];
+        u[e] = v2;
+    }
+    for (int e = LIN_BINS - 1; e >= 0; e--) /* backward: braking */
+        if (u[e + 1] + 2.0 * A[e] * dsb < u[e])
+            u[e] = u[e + 1] + 2.0 * A[e] * dsb;
+    for (int e = 0; e < LIN_BINS; e++) /* forward: accelerating */
+        if (u[e] + 2.0 * A[e] * dsb < u[e + 1])
+            u[e + 1] = u[e] + 2.0 * A[e] * dsb;
+    double re[LIN_BINS + 1];
+    for (int e = 0; e <= LIN_BINS; e++) {
+        const double uu = cubic_u((double)e / LIN_BINS);
+        const double sn = s->T > 0.0 ? 6.0 * uu * (1.0 - uu) / s->T : 0.0;
+        double r = 1.0;
+        if (sn > 0.0 && isfinite(u[e]) && sqrt(u[e]) < sn)
+            r = sqrt(u[e]) / sn;
+        re[e] = r;
+    }
+    const int per = LIN_BINS / (LIN_KNOTS - 1);
+    for (int k = 0; k < LIN_KNOTS; k++) {
+        double r = 1.0;
+        for (int e = (k - 1) * per; e <= (k + 1) * per; e++)
+            if (e >= 0 && e <= LIN_BINS && re[e] < r)
+                r = re[e];
+        rate[k] = r < LIN_RATE_MIN ? LIN_RATE_MIN : r;
+    }
+}
+
+/* The path check: plans the time law (lin.h) from the path's geometry and
+ * verifies it by simulation. */
 static int check_path(const ctl_params *p, const ctl_joint_state *js, const kin_pose *target,
                       lin_cmd *cmd, char *why, size_t why_len)
 {
@@ -613,23 +823,26 @@ static int check_path(const ctl_params *p, const ctl_joint_state *js, const kin_
     if (s.T > 0.0 && s.T / p->lin_check_samples < h)
         h = s.T / p->lin_check_samples;
 
-    /* A first pass at r = 1 that goes on through speed limits and
-     * deviations says how much each knot needs (survey); the table starts
-     * from it, spread to the neighbours (r may rise by 0.15 per knot), and
-     * the passes after it lower it where a simulation still fails. */
+    /* The geometry (at the nominal speed, nothing limited), the shoulder's
+     * and elbow's singularities (the adjoint escapes only the wrist's,
+     * 6.4.2: a line through them is refused, however slow), then the
+     * time-optimal table, verified by a simulation of the law with every
+     * limit; where that still fails the knots around it are lowered. */
     sim_result res;
-    double need[LIN_KNOTS];
-    for (int k = 0; k < LIN_KNOTS; k++)
-        need[k] = 1.0;
-    simulate(&s, p, js, h, need, &res, why, why_len);
-    for (int k = 0; k < LIN_KNOTS; k++) {
-        double r = 1.0;
-        for (int j = 0; j < LIN_KNOTS; j++) {
-            const double v = need[j] + 0.15 * abs(k - j);
-            if (v < r)
-                r = v;
-        }
-        s.rate[k] = r < LIN_RATE_MIN ? LIN_RATE_MIN : r;
+    {
+        lin_geometry geo;
+        double hg = s.T > 0.0 && s.T / 2000.0 < h ? s.T / 2000.0 : h;
+        int rc = path_geometry(&s, p, js, hg, &geo, why, why_len);
+        if (geo.min_shoulder < LIN_SING_SHOULDER)
+            return ctl_reject(why, why_len, CTL_E_UNREACHABLE,
+                              "LIN: the line passes the shoulder singularity (wrist centre "
+                              "%.1f mm from the S1 axis)", geo.min_shoulder * 1e3);
+        if (geo.min_arm < LIN_SING_ARM)
+            return ctl_reject(why, why_len, CTL_E_UNREACHABLE,
+                              "LIN: the line passes the elbow singularity (E1 %.2f deg from "
+                              "stretched)", geo.min_arm / CTL_DEG);
+        if (rc == CTL_OK)
+            plan_rate(&s, p, &geo, s.rate);
     }
     for (int it = 0;; it++) {
         simulate(&s, p, js, h, NULL, &res, why, why_len);
