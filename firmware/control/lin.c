@@ -13,11 +13,6 @@
 /* the command carries the table from the CPM to the cycle */
 _Static_assert(CMD_LIN_KNOTS == LIN_KNOTS, "LIN_KNOTS and CMD_LIN_KNOTS differ");
 
-/* The fraction of qd_max and qdd_max the plan gives the path's motion:
- * the rest is the feedback's, the table's interpolation's and the bins'
- * (a bin's mean slope is below its peak). */
-#define LIN_PLAN_VEL 0.8
-#define LIN_PLAN_ACC 0.4
 
 double lin_duration(const ctl_params *p, double L, double theta)
 {
@@ -175,8 +170,8 @@ static void self_motion_speed(const lin_state *s, const ctl_params *p, const pa1
     /* the adjoint's own speed k_lim |x| at the nominal rate (the feed-
      * forward dominates |x|): a slowed line does not slow the self-motion */
     double w = fabs(w4) / (r > LIN_RATE_MIN ? r : LIN_RATE_MIN);
-    if (0.8 * vmax * c5 < w)
-        w = 0.8 * vmax * c5;
+    if (LIN_PLAN_VEL * vmax * c5 < w)
+        w = LIN_PLAN_VEL * vmax * c5;
     const double a = ap.qdd_self > 0.0 ? ap.qdd_self : p->qdd_max[3];
     const double wb = kin_brake_speed(remaining, a, h);
     if (wb < w)
@@ -792,14 +787,27 @@ static void plan_rate(const lin_state *s, const ctl_params *p, const lin_geometr
             r = sqrt(u[e]) / sn;
         re[e] = r;
     }
+    /* the knots: r at the knot, then each interval's linear interpolation
+     * brought below r at the bin edges inside it (both ends lowered by the
+     * same factor), twice over (lowering an end touches its other
+     * interval) */
     const int per = LIN_BINS / (LIN_KNOTS - 1);
-    for (int k = 0; k < LIN_KNOTS; k++) {
-        double r = 1.0;
-        for (int e = (k - 1) * per; e <= (k + 1) * per; e++)
-            if (e >= 0 && e <= LIN_BINS && re[e] < r)
-                r = re[e];
-        rate[k] = r < LIN_RATE_MIN ? LIN_RATE_MIN : r;
-    }
+    for (int k = 0; k < LIN_KNOTS; k++)
+        rate[k] = re[k * per];
+    for (int pass = 0; pass < 2; pass++)
+        for (int k = 0; k + 1 < LIN_KNOTS; k++)
+            for (int j = 1; j < per; j++) {
+                const double f = (double)j / per;
+                const double ri = (1.0 - f) * rate[k] + f * rate[k + 1];
+                if (ri > re[k * per + j]) {
+                    const double c = re[k * per + j] / ri;
+                    rate[k] *= c;
+                    rate[k + 1] *= c;
+                }
+            }
+    for (int k = 0; k < LIN_KNOTS; k++)
+        if (rate[k] < LIN_RATE_MIN)
+            rate[k] = LIN_RATE_MIN;
 }
 
 /* The path check: plans the time law (lin.h) from the path's geometry and

@@ -83,6 +83,13 @@ extern "C" {
  * knot below LIN_RATE_MIN (a line that needs less is refused). */
 #define LIN_KNOTS 64
 #define LIN_RATE_MIN 0.005
+/* The fractions of qd_max and qdd_max the plan gives the path's own
+ * motion (lin_check's time-optimal rate, "The time law" in
+ * docs/controllers.md): the rest is the feedback's, the table's
+ * interpolation's and the geometry's sampling (a bin's mean slope is
+ * below its peak). The self-motion turns W1 and W3 at LIN_PLAN_VEL qd_max. */
+#define LIN_PLAN_VEL 0.8
+#define LIN_PLAN_ACC 0.4
 /* How often the check may lower the table and simulate again. */
 #define LIN_PLAN_ITER 80
 /* A refused line whose simulation came this close to the shoulder [m] or

@@ -89,6 +89,7 @@ void config_defaults(modicas_config *c)
     c->ptp_kp = 20.0;
     c->lin_kp_pos = 20.0;
     c->lin_kp_ori = 20.0;
+    c->lin_v_max = 0.1;
     c->ptp_tol = 1e-3;
     c->lin_tol_pos = 2e-4;
     c->lin_tol_ori = 0.05 * DEG;
@@ -180,6 +181,7 @@ static const key_desc keys[] = {
     D("control", "ptp_kp", ptp_kp, 1, 1.0, 0.0, 1000.0),
     D("control", "lin_kp_pos", lin_kp_pos, 1, 1.0, 0.0, 1000.0),
     D("control", "lin_kp_ori", lin_kp_ori, 1, 1.0, 0.0, 1000.0),
+    D("control", "lin_v_max_mm_s", lin_v_max, 1, 1e-3, 1.0, 1000.0),
     D("control", "ptp_tol_deg", ptp_tol, 1, DEG, 1e-4, 10.0),
     D("control", "lin_tol_mm", lin_tol_pos, 1, 1e-3, 1e-3, 100.0),
     D("control", "lin_tol_deg", lin_tol_ori, 1, DEG, 1e-4, 10.0),

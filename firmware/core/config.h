@@ -109,6 +109,7 @@ typedef struct {
     double cmd_timeout;          /* JVEL/CVEL set point age that ramps to zero [s] */
     double ptp_kp;               /* [1/s] */
     double lin_kp_pos, lin_kp_ori; /* [1/s] */
+    double lin_v_max;            /* LIN's TCP speed limit [m/s] (at most tcp_v_max) */
     double ptp_tol;              /* [rad] */
     double lin_tol_pos;          /* [m] */
     double lin_tol_ori;          /* [rad] */

@@ -35,6 +35,7 @@ void runtime_ctl_from_config(const modicas_config *cfg, const pa10_kin_params *k
     p->a_max_tcp = cfg->tcp_a_max;
     p->alpha_max_tcp = cfg->tcp_alpha_max;
     p->v_max_coop = cfg->coop_v_max;
+    p->lin_v_max = cfg->lin_v_max;
     if (p->lin_v_max > p->v_max_tcp)
         p->lin_v_max = p->v_max_tcp;
     if (p->lin_w_max > p->w_max_tcp)

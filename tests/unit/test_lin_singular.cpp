@@ -108,6 +108,7 @@ LinOnPlant linOnPlant(const J6 &q0, const Vector3d &d, const Matrix3d &Rd, doubl
       [&](modicas_config &c) {
         c.rate_hz = 1000.0;
         c.tcp_v_max = v;
+        c.lin_v_max = v;
         if (c.coop_v_max > v) c.coop_v_max = v;
         for (int i = 0; i < 6; i++) {
           c.q0[i] = q0[i];
@@ -172,7 +173,7 @@ LinOnPlant linOnPlant(const J6 &q0, const Vector3d &d, const Matrix3d &Rd, doubl
   p.kin = kp;
   p.dt = 1e-3;
   p.ik_lin = CTL_IK_ADJOINT;
-  if (p.lin_v_max > v) p.lin_v_max = v;
+  p.lin_v_max = v;
   ctl_joint_state js{};
   for (int i = 0; i < 6; i++) js.q[i] = q0[i];
   kin_pose target = f0.base_T_tcp;
@@ -202,19 +203,26 @@ void print(const char *what, const LinOnPlant &r) {
 
 TEST(LinSingularPlant, ThroughTheWristSingularityAtSeveralW1AnglesAndSpeeds) {
   // The line between the TCP poses of qa = {-8, 18, 97, W1, +4, 0} and
-  // qb = {8, 24, 92, W1, -4, 0} (56 mm, 10 deg): the wrist passes W2 = 0
-  // near W1, at W1 = 0, 25 and 50 deg, at two TCP speeds. Its twin: the same
-  // translation and rotation from qa with W2 = -40 deg, away from the
-  // singularity (the same length and angle, so the same nominal cubic).
+  // qb = {8, 24, 92, W1, -4, 0} (214 mm, 10 deg): the wrist passes W2 = 0
+  // near W1, at W1 = 0, 25, 50 and -50 deg, at 30, 100 and 200 mm/s (the
+  // line's speed limit). At W1 = 25 deg W2 crosses 0 (the adjoint's
+  // self-motion and type B); at 0, 50 and -50 deg the line passes 0.16-0.21
+  // deg from W2 = 0 and the regular solution turns W1 and W3 by 180 deg
+  // within ~30 mm of the line. Its twin: the same translation and rotation
+  // from qa with W2 = -40 deg, away from the singularity (the same length
+  // and angle, so the same nominal cubic).
   pa10_kin_params kp;
   pa10_kin_params_default(&kp);
   pa10_kin_set_tcp(&kp, 0, 0, kTool, 0, 0, 0);
-  // (W1 = 0 at 30 mm/s is left out: on the plant it did not finish within
-  // twice its plan, docs/controllers.md "Known limits")
-  const std::pair<double, double> cases[] = {{0.0, 0.1}, {25.0, 0.03}, {25.0, 0.1}, {50.0, 0.03}, {50.0, 0.1}};
-  for (const auto &cv : cases) {
-    {
-      const double w1 = cv.first, v = cv.second;
+  ctl_params p0;
+  ctl_params_default(&p0);
+  const double w1_speed = LIN_PLAN_VEL * p0.qd_max[3];  // the self-motion's speed [rad/s]
+  const double speeds[] = {0.03, 0.1, 0.2};
+  const double angles[] = {0.0, 25.0, 50.0, -50.0};
+  std::printf("W1 [deg] | v [mm/s] | nominal [s] | planned [s] | plant [s] | twin [s] | ratio | W1 turn [deg] | "
+              "nominal + self-motion [s] | off line [mm] | off slerp [deg]\n");
+  for (double w1 : angles) {
+    for (double v : speeds) {
       const J6 qa = deg({-8, 18, 97, w1, 4, 0}), qb = deg({8, 24, 92, w1, -4, 0});
       const J6 qr = deg({-8, 18, 97, w1, -40, 0});
       pa10_fk fa = fkOf(kp, qa), fb = fkOf(kp, qb);
@@ -222,12 +230,11 @@ TEST(LinSingularPlant, ThroughTheWristSingularityAtSeveralW1AnglesAndSpeeds) {
       const Matrix3d Rd = toEigen(fb.base_T_tcp.R) * toEigen(fa.base_T_tcp.R).transpose();
       LinOnPlant g = linOnPlant(qr, d, Rd, v);
       // the check's plan on the ideal arm first, for the plant run's length
-      ctl_params p;
-      ctl_params_default(&p);
+      ctl_params p = p0;
       p.kin = kp;
       p.dt = 1e-3;
       p.ik_lin = CTL_IK_ADJOINT;
-      if (p.lin_v_max > v) p.lin_v_max = v;
+      p.lin_v_max = v;
       ctl_joint_state js{};
       for (int i = 0; i < 6; i++) js.q[i] = qa[i];
       lin_cmd cmd;
@@ -239,6 +246,12 @@ TEST(LinSingularPlant, ThroughTheWristSingularityAtSeveralW1AnglesAndSpeeds) {
       print(what, s);
       std::snprintf(what, sizeof what, "W1 %.0f deg, %.0f mm/s, at W2 = -40 deg", w1, v * 1e3);
       print(what, g);
+      // the self-motion's own time: W1's whole turn at the speed the plan
+      // gives it, LIN_PLAN_VEL qd_max (W3 turns as much at the same limit)
+      const double T_nom = g.T_plan, T_self = s.q4_range / w1_speed;
+      std::printf("%8.0f | %8.0f | %11.3f | %11.3f | %9.3f | %8.3f | %5.2f | %13.1f | %25.3f | %13.4f | %15.4f\n", w1,
+                  v * 1e3, T_nom, s.T_plan, s.t_lin, g.t_lin, s.t_lin / g.t_lin, s.q4_range / kDeg, T_nom + T_self,
+                  s.max_dev * 1e3, s.max_ori / kDeg);
       // MODICAS_LIN_PLOT_DIR=DIR: the traces of this pair as CSV for
       // scripts/lin_singular_plot.py (docs/lin_singular.png)
       if (const char *dir = std::getenv("MODICAS_LIN_PLOT_DIR")) {
@@ -259,23 +272,52 @@ TEST(LinSingularPlant, ThroughTheWristSingularityAtSeveralW1AnglesAndSpeeds) {
       EXPECT_TRUE(s.done);
       EXPECT_TRUE(g.done);
       EXPECT_LT(s.min_abs_w2, 0.6 * kDeg) << "the line does not pass the singularity";
+      EXPECT_GT(s.q4_range, 30.0 * kDeg) << "the wrist did not need its self-motion";
       EXPECT_LE(s.max_dev, 0.5e-3);
       EXPECT_LE(s.max_ori, 0.2 * kDeg);
       EXPECT_EQ(s.safety & SAFETY_LIMIT_MASK, 0u) << flags(s.safety);
       EXPECT_EQ(g.safety & SAFETY_LIMIT_MASK, 0u) << flags(g.safety);
       // the regular twin runs the nominal cubic (its plan, plus the 0.2 s
-      // the plant needs to settle within lin_tol); the singular line takes
-      // longer, but not the whole line at the lowest rate. Its time on the
-      // plant is not the ideal arm's plan: the reference waits for the
-      // self-motion, whose length depends on the pose the plant's sag and
-      // compliance give the wrist (measured 0.3-0.9 x the plan).
-      const double T_nom = g.T_plan;
+      // the plant needs to settle within lin_tol)
       EXPECT_NEAR(g.t_lin, T_nom, 0.35);
       EXPECT_GE(s.t_lin, g.t_lin - 0.05);
-      EXPECT_LT(s.T_plan, 0.5 * T_nom / LIN_RATE_MIN);
-      EXPECT_LT(s.t_lin, 2.0 * s.T_plan + 5.0);
+      // The singular line: slow only where the wrist needs it. Its time is
+      // at least the twin's and at most the nominal time plus the self-
+      // motion's own time plus a margin for the TCP's braking into the
+      // slow stretch and its acceleration out of it: the plan brakes at
+      // LIN_PLAN_ACC qdd_max of the fastest wrist joint through dq/ds, which
+      // grows as 1/|W2| toward the crossing, so the TCP slows over the last
+      // ~20 mm before it (measured 0.4-4.3 s; bound 5 s + 20 %). The
+      // plant's time is the ideal arm's plan within 10 % + 0.3 s (the
+      // settling, and at W1 = 25 deg the self-motion, whose length depends
+      // on where the drives' sag puts the wrist: measured up to 1.05 s
+      // longer at 30 mm/s).
+      EXPECT_LE(s.t_lin, 1.2 * (T_nom + T_self) + 5.0);
+      EXPECT_NEAR(s.t_lin, s.T_plan, 0.1 * s.T_plan + 0.3);
     }
   }
+}
+
+TEST(LinSingularPlant, AFlipBeyondW1sRangeIsRefusedWithItsReason) {
+  // At W1 = 90 deg the same line passes 0.47 deg from W2 = 0 and the only
+  // continuous solution turns W1 from 90 to 270 deg, beyond its range of
+  // +-255 deg (less the margin): no speed helps, the check says which joint
+  // and where (the time law does not refuse a line it could slow).
+  ctl_params p;
+  ctl_params_default(&p);
+  pa10_kin_set_tcp(&p.kin, 0, 0, kTool, 0, 0, 0);
+  p.dt = 1e-3;
+  p.ik_lin = CTL_IK_ADJOINT;
+  const J6 qa = deg({-8, 18, 97, 90, 4, 0}), qb = deg({8, 24, 92, 90, -4, 0});
+  ctl_joint_state js{};
+  for (int i = 0; i < 6; i++) js.q[i] = qa[i];
+  lin_cmd cmd;
+  char why[200] = "";
+  const kin_pose target = fkOf(p.kin, qb).base_T_tcp;
+  const int rc = lin_check(&p, &js, &target, &cmd, why, sizeof why);
+  std::printf("W1 = 90 deg: %s: %s\n", ctl_error_str(rc), why);
+  EXPECT_EQ(rc, CTL_E_PATH_LIMIT) << why;
+  EXPECT_NE(std::string(why).find("joint W1"), std::string::npos) << why;
 }
 
 TEST(LinSingularPlant, LinesThatCannotBeFollowedAreStillRefusedWithTheirReason) {
