@@ -4,11 +4,12 @@
  * regular and for singular lines, and of one lin_step (not a test): writes
  * build/bench/lin.json. The check runs in the CPM, outside the cycle.
  *
- * Lines (TCP 100 mm, adjoint, 1 kHz, lin_v_max 0.1 m/s):
+ * Lines (TCP 100 mm, adjoint, 1 kHz, lin_v_max 0.1 m/s unless named):
  *   regular   from {-8,18,97,25,-40,0} by the translation and rotation of
  *             the singular line below (away from the wrist singularity)
  *   wrist_w1_N  from {-8,18,97,N,4,0} to the pose of {8,24,92,N,-4,0}:
- *             W2 passes 0 near W1 = N deg (N = 0, 25, 50)
+ *             W2 passes 0 near W1 = N deg (N = 0, 25, 50, m50 = -50; 0 also
+ *             at 30 and 200 mm/s; 90: refused, W1 would leave its range)
  *   near_6deg from {0,10,80,10,3,0} to the pose of {0,10,80,10,-3,0}
  * For each: the planned duration, the nominal one, the lowest rate, and the
  * median of the check's wall time over a few calls.
@@ -43,6 +44,7 @@ typedef struct {
     const char *name;
     double qa[6], qb[6];
     int twin; /* 1: the start is qa with W2 = -40, the same motion as qa -> qb */
+    double v; /* lin_v_max [m/s] */
 } line_case;
 
 int main(int argc, char **argv)
@@ -66,11 +68,15 @@ int main(int argc, char **argv)
     p.dt = 1e-3;
     p.ik_lin = CTL_IK_ADJOINT;
     const line_case cases[] = {
-        { "regular", { -8, 18, 97, 25, 4, 0 }, { 8, 24, 92, 25, -4, 0 }, 1 },
-        { "wrist_w1_0", { -8, 18, 97, 0, 4, 0 }, { 8, 24, 92, 0, -4, 0 }, 0 },
-        { "wrist_w1_25", { -8, 18, 97, 25, 4, 0 }, { 8, 24, 92, 25, -4, 0 }, 0 },
-        { "wrist_w1_50", { -8, 18, 97, 50, 4, 0 }, { 8, 24, 92, 50, -4, 0 }, 0 },
-        { "near_6deg", { 0, 10, 80, 10, 3, 0 }, { 0, 10, 80, 10, -3, 0 }, 0 },
+        { "regular", { -8, 18, 97, 25, 4, 0 }, { 8, 24, 92, 25, -4, 0 }, 1, 0.1 },
+        { "wrist_w1_0", { -8, 18, 97, 0, 4, 0 }, { 8, 24, 92, 0, -4, 0 }, 0, 0.1 },
+        { "wrist_w1_0_30mm_s", { -8, 18, 97, 0, 4, 0 }, { 8, 24, 92, 0, -4, 0 }, 0, 0.03 },
+        { "wrist_w1_0_200mm_s", { -8, 18, 97, 0, 4, 0 }, { 8, 24, 92, 0, -4, 0 }, 0, 0.2 },
+        { "wrist_w1_25", { -8, 18, 97, 25, 4, 0 }, { 8, 24, 92, 25, -4, 0 }, 0, 0.1 },
+        { "wrist_w1_50", { -8, 18, 97, 50, 4, 0 }, { 8, 24, 92, 50, -4, 0 }, 0, 0.1 },
+        { "wrist_w1_m50", { -8, 18, 97, -50, 4, 0 }, { 8, 24, 92, -50, -4, 0 }, 0, 0.1 },
+        { "wrist_w1_90_refused", { -8, 18, 97, 90, 4, 0 }, { 8, 24, 92, 90, -4, 0 }, 0, 0.1 },
+        { "near_6deg", { 0, 10, 80, 10, 3, 0 }, { 0, 10, 80, 10, -3, 0 }, 0, 0.1 },
     };
     const int nc = (int)(sizeof cases / sizeof cases[0]);
     FILE *out = out_path ? fopen(out_path, "w") : stdout;
@@ -81,6 +87,7 @@ int main(int argc, char **argv)
     fprintf(out, "{\n  \"what\": \"lin_check (CPM, outside the cycle) and lin_step\",\n"
                  "  \"rate_hz\": 1000, \"lin_v_max_m_s\": %.3f,\n  \"lines\": {\n", p.lin_v_max);
     for (int c = 0; c < nc; c++) {
+        p.lin_v_max = cases[c].v;
         double qa[6], qb[6];
         deg6(cases[c].qa, qa);
         deg6(cases[c].qb, qb);
@@ -141,10 +148,12 @@ int main(int argc, char **argv)
         if (rc == CTL_OK)
             qsort(st, 1000, sizeof(double), bench_cmp_double);
         fprintf(out,
-                "    \"%s\": {\"accepted\": %s, \"why\": \"%s\", \"nominal_s\": %.4f, \"planned_s\": %.4f, "
-                "\"lowest_rate\": %.4f, \"check_ms_median\": %.3f, \"step_us_median\": %.3f}%s\n",
-                cases[c].name, rc == CTL_OK ? "true" : "false", rc == CTL_OK ? "" : why, nominal,
-                rc == CTL_OK ? cmd.T : 0.0, rmin, t[2] * 1e3, rc == CTL_OK ? st[500] * 1e6 : 0.0,
+                "    \"%s\": {\"accepted\": %s, \"why\": \"%s\", \"v_max_mm_s\": %.0f, \"nominal_s\": %.4f, "
+                "\"planned_s\": %.4f, \"ratio\": %.3f, \"lowest_rate\": %.4f, \"check_ms_median\": %.3f, "
+                "\"step_us_median\": %.3f}%s\n",
+                cases[c].name, rc == CTL_OK ? "true" : "false", rc == CTL_OK ? "" : why, cases[c].v * 1e3,
+                nominal, rc == CTL_OK ? cmd.T : 0.0, rc == CTL_OK && nominal > 0.0 ? cmd.T / nominal : 0.0,
+                rmin, t[2] * 1e3, rc == CTL_OK ? st[500] * 1e6 : 0.0,
                 c + 1 < nc ? "," : "");
         printf("bench_lin: %-12s %s planned %.3f s (nominal %.3f s, lowest rate %.3f), check %.1f ms\n",
                cases[c].name, rc == CTL_OK ? "accepted" : "refused", rc == CTL_OK ? cmd.T : 0.0, nominal,

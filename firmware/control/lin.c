@@ -849,6 +849,10 @@ static int check_path(const ctl_params *p, const ctl_joint_state *js, const kin_
             return ctl_reject(why, why_len, CTL_E_UNREACHABLE,
                               "LIN: the line passes the elbow singularity (E1 %.2f deg from "
                               "stretched)", geo.min_arm / CTL_DEG);
+        /* the joint path does not depend on the speed: a joint that leaves
+         * its range on it leaves it at every rate */
+        if (rc == CTL_E_PATH_LIMIT)
+            return rc;
         if (rc == CTL_OK)
             plan_rate(&s, p, &geo, s.rate);
     }
