@@ -8,7 +8,7 @@ usage: MODICAS_LIN_PLOT_DIR=build/lin_plot build/bin/unit_tests \\
        /usr/bin/python3 scripts/lin_singular_plot.py build/lin_plot [W1_DEG V_MM_S] [OUT.png]
 
 Reads DIR/lin_w1_<W1>_v_<V>_{singular,regular}.csv (written by
-tests/unit/test_lin_singular.cpp); default W1 25 deg, 100 mm/s, output
+tests/unit/test_lin_singular.cpp); default W1 0 deg, 100 mm/s, output
 docs/lin_singular.png. Exit codes: 0 written, 1 input missing, 2 usage.
 """
 import csv
@@ -28,7 +28,7 @@ def main():
         print(__doc__)
         return 0 if args else 2
     d = args[0]
-    w1 = args[1] if len(args) > 1 else "25"
+    w1 = args[1] if len(args) > 1 else "0"
     v = args[2] if len(args) > 2 else "100"
     out = args[3] if len(args) > 3 else os.path.join(os.path.dirname(__file__), "..", "docs", "lin_singular.png")
     try:
@@ -40,10 +40,20 @@ def main():
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import numpy as np
+
+    def smooth(x, n=25):
+        # the speed from successive telemetry samples (their times are
+        # quantised): a centred moving average over n samples
+        x = np.asarray(x)
+        if len(x) < n:
+            return x
+        return np.convolve(x, np.ones(n) / n, mode="same")
+
     fig, ax = plt.subplots(3, 1, figsize=(9, 7.5), sharex=True)
-    ax[0].plot(s["t_s"], s["v_mm_s"], lw=0.8, label="through W2 = 0")
-    ax[0].plot(g["t_s"], g["v_mm_s"], lw=0.8, label="twin at W2 = -40 deg")
-    ax[0].set_ylabel("TCP speed [mm/s]")
+    ax[0].plot(s["t_s"], smooth(s["v_mm_s"]), lw=0.8, label="through W2 = 0")
+    ax[0].plot(g["t_s"], smooth(g["v_mm_s"]), lw=0.8, label="twin at W2 = -40 deg")
+    ax[0].set_ylabel("TCP speed [mm/s]\n(25-sample mean)")
     ax[1].plot(s["t_s"], s["w1_deg"], lw=0.8, label="W1 (through W2 = 0)")
     ax[1].plot(g["t_s"], g["w1_deg"], lw=0.8, label="W1 (twin)")
     ax[1].set_ylabel("W1 [deg]")

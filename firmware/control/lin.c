@@ -428,22 +428,9 @@ typedef struct {
 
 /* Simulates the controller on an ideal arm along the whole line with the
  * rate table in s (plan() done), steps of h; the first violation ends it,
- * its reason in why. With survey (LIN_KNOTS factors, 1 on entry) a speed
- * limit or deviation does not end it: the factor the rate at the nearest
- * knot should take is recorded there, and the simulation goes on. */
-static void survey_note(double *survey, double sv, double f)
-{
-    int k = (int)floor(sv * (LIN_KNOTS - 1) + 0.5);
-    if (k < 0)
-        k = 0;
-    if (k > LIN_KNOTS - 1)
-        k = LIN_KNOTS - 1;
-    if (f < survey[k])
-        survey[k] = f;
-}
-
+ * its reason in why. */
 static void simulate(const lin_state *s0, const ctl_params *p, const ctl_joint_state *js,
-                     double h, double *survey, sim_result *res, char *why, size_t why_len)
+                     double h, sim_result *res, char *why, size_t why_len)
 {
     lin_state s = *s0; /* its own adjoint memory, from the reset state */
     kin_adjoint_state_init(&s.adj);
@@ -502,10 +489,7 @@ static void simulate(const lin_state *s0, const ctl_params *p, const ctl_joint_s
                 res->max_off = off;
             if (eo > res->max_ori)
                 res->max_ori = eo;
-            if (survey && (off > LIN_DEV_POS || eo > LIN_DEV_ORI)) {
-                const double fp = LIN_DEV_POS / off, fo = LIN_DEV_ORI / eo;
-                survey_note(survey, sv, 0.8 * (fp < fo ? fp : fo));
-            } else if (off > LIN_DEV_POS || eo > LIN_DEV_ORI) {
+            if (off > LIN_DEV_POS || eo > LIN_DEV_ORI) {
                 res->rc = ctl_reject(why, why_len, CTL_E_UNREACHABLE,
                                      "LIN: the TCP would leave the line by %.3f mm, %.3f deg "
                                      "(at most %.3f mm, %.3f deg) at s = %.3f (t = %.3f s)",
@@ -525,9 +509,7 @@ static void simulate(const lin_state *s0, const ctl_params *p, const ctl_joint_s
         }
         for (int i = 0; i < CTL_NJ; i++) {
             const char *nm = ctl_joint_name(i);
-            if (survey && fabs(qd.v[i]) > p->qd_max[i]) {
-                survey_note(survey, sv, 0.95 * p->qd_max[i] / fabs(qd.v[i]));
-            } else if (fabs(qd.v[i]) > p->qd_max[i]) {
+            if (fabs(qd.v[i]) > p->qd_max[i]) {
                 res->need = 0.95 * p->qd_max[i] / fabs(qd.v[i]);
                 res->rc = ctl_reject(why, why_len, CTL_E_VEL_LIMIT,
                                      "LIN: joint %s needs %.2f deg/s > %.2f deg/s at s = %.3f "
@@ -538,9 +520,7 @@ static void simulate(const lin_state *s0, const ctl_params *p, const ctl_joint_s
             /* from the second sample on: the first difference is the start
              * from rest, which the safety layer's ramp owns */
             const double acc_lim = p->qdd_max[i] * h * (1.0 + 1e-9);
-            if (survey && k > 0 && fabs(qd.v[i] - qd_prev[i]) > acc_lim) {
-                survey_note(survey, sv, 0.95 * sqrt(acc_lim / fabs(qd.v[i] - qd_prev[i])));
-            } else if (k > 0 && fabs(qd.v[i] - qd_prev[i]) > acc_lim) {
+            if (k > 0 && fabs(qd.v[i] - qd_prev[i]) > acc_lim) {
                 res->rc = ctl_reject(why, why_len, CTL_E_ACC_LIMIT,
                                      "LIN: joint %s needs %.1f deg/s^2 > %.1f deg/s^2 at s = %.3f "
                                      "of the line (t = %.3f s, rate %.2f)",
@@ -857,7 +837,7 @@ static int check_path(const ctl_params *p, const ctl_joint_state *js, const kin_
             plan_rate(&s, p, &geo, s.rate);
     }
     for (int it = 0;; it++) {
-        simulate(&s, p, js, h, NULL, &res, why, why_len);
+        simulate(&s, p, js, h, &res, why, why_len);
         if (res.rc == CTL_OK)
             break;
         /* a joint limit on the way or a target the inverse cannot reach

@@ -28,28 +28,41 @@
  * Time law (issue 13 §2, docs/controllers.md "The time law"): the cubic
  * runs in a virtual plan time that advances by r(s) dt per cycle, r from the
  * check's table (lin_cmd.rate, LIN_KNOTS knots over s); it stands still
- * while the adjoint's self-motion (6.65) turns the wrist; the command's
- * change per cycle is limited to qdd_max dt. With r = 1 (no table, or a
- * line that needs none) the reference is the cubic above bit for bit.
+ * while the adjoint's self-motion (6.65) turns the wrist (at most
+ * LIN_PLAN_VEL qd_max of W1/W3); the command's change per cycle is limited
+ * to qdd_max dt; LIN's restriction (6.52) of the adjoint is the larger of
+ * k_lim |x| and LIN_PLAN_VEL sqrt(2) min(qd_max W1, W3). With r = 1 (no
+ * table, or a line that needs none) the reference is the cubic above bit
+ * for bit.
  *
  * The check (outside the cycle) is the expensive part: besides finiteness,
  * an orthonormal rotation (1e-6, det +1) and the workspace (wrist centre
  * within l2 + l3 - ws_margin of the shoulder; TCP z >= ws_floor_z, enough
- * for the whole line because z is linear along it), it SIMULATES the
- * controller on an ideal arm (q += qd h) from the current measured q, with
- * n = max(lin_check_samples, ceil(T / dt)) steps of h = T / n, and rejects
+ * for the whole line because z is linear along it), it plans the table:
+ *   1. the path's geometry: the law run once along the line on an ideal
+ *      arm with nothing limited records dq/ds per bin of s (4 per knot
+ *      interval) and the closest approach to the shoulder and elbow
+ *      singularities; a line passing within LIN_SING_SHOULDER /
+ *      LIN_SING_ARM of them is refused (CTL_E_UNREACHABLE, "passes the
+ *      shoulder singularity"), one whose joint path leaves a joint's range
+ *      too (CTL_E_PATH_LIMIT): neither gets better by going slower;
+ *   2. the time-optimal path speed within LIN_PLAN_VEL qd_max and
+ *      LIN_PLAN_ACC qdd_max (a backward and a forward pass over the bins),
+ *      r = min(1, sdot / sdot_nominal), the knots fitted below it;
+ *   3. a SIMULATION of the controller with that table on an ideal arm
+ *      (q += qd h) from the current measured q, steps of h = min(dt, T / n),
+ *      n = lin_check_samples, which rejects
  *   - a joint leaving [q_min + q_margin, q_max - q_margin]  CTL_E_PATH_LIMIT
  *   - a joint speed above qd_max                             CTL_E_VEL_LIMIT
  *   - a joint acceleration above qdd_max                     CTL_E_ACC_LIMIT
  *   - a final pose error above lin_check_tol_pos/_ori         CTL_E_UNREACHABLE
  * naming the joint and the path position s. A speed or acceleration limit
- * or a deviation above LIN_DEV_POS / LIN_DEV_ORI first lowers the rate
- * table around where it happened (a survey pass, then up to LIN_PLAN_ITER
- * re-plans) and refuses only at LIN_RATE_MIN; a refused line that passed
- * the shoulder or elbow singularity says so. The simulation runs the same law with its
- * own adjoint memory from the reset state, as lin_start leaves it. Cost: n
- * forward kinematics and inverses, about 1-3 us each: a few milliseconds for
- * a long line.
+ * or a deviation above LIN_DEV_POS / LIN_DEV_ORI there lowers the knots
+ * around it and simulates again (up to LIN_PLAN_ITER times), refusing only
+ * at LIN_RATE_MIN. The simulation runs the same law with its own adjoint
+ * memory from the reset state, as lin_start leaves it. Cost: two runs
+ * along the line, n forward kinematics and inverses each, about 1-3 us
+ * each: a few milliseconds (docs/controllers.md, build/bench/lin.json).
  * The check is only valid for the q it was given: the state manager starts
  * LIN through the Init (hold) sub-state, so the arm rests where it was
  * checked. lin_start() plans again from the measured pose at start.
