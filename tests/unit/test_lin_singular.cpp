@@ -1,11 +1,13 @@
 // test_lin_singular.cpp - LIN through the wrist singularity (issue 13 §2):
 // the time law of firmware/control/lin.h slows the line only where the
 // adjoint's self-motion (6.65) needs it. On the MuJoCo plant (modicasd's
-// path in-process: CPM check, the cycle, the plant at 1 kHz), lines whose
-// middle is an exactly singular pose (W2 = 0) at several W1 angles and TCP
-// speeds: accepted, followed within 0.5 mm and 0.2 deg of the line and the
-// slerp, no safety limit flag, and their time compared with a line of the
-// same length and direction away from the singularity. The judge is
+// path in-process: CPM check, the cycle, the plant at 1 kHz), lines from
+// W2 = +4 to -4 deg at several W1 angles and TCP speeds (W2 crosses 0, or
+// the line passes within 0.4 deg of it and W1 turns by 180 deg): accepted,
+// followed within 0.5 mm and 0.2 deg of the line and the slerp, no safety
+// limit flag, and their time compared with a line of the same length and
+// direction away from the singularity and with the nominal time plus the
+// self-motion's own (W1's turn at LIN_PLAN_VEL qd_max). The judge is
 // MuJoCo's own kinematics (the model's flange site and the tool offset
 // applied to the measured joint angles), not the firmware's FK.
 #include <gtest/gtest.h>
