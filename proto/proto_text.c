@@ -683,7 +683,7 @@ static int parse_cmd_tokens(tokens *t, proto_command *c, char *err, size_t errle
         return parse_gvf(t, c, err, errlen);
     } else if (strcasecmp(name, "TRK") == 0) {
         c->kind = PROTO_CMD_TRK;
-        next = t->n;
+        next = 1; /* no arguments; options: wait */
     } else {
         ERR("unknown command '%s'", name);
     }

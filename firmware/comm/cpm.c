@@ -134,7 +134,9 @@ cmd_error cpm_handle(cpm *c, const command *cmd, ack *fail)
         break;
     }
     case CMD_TRK:
-        return refuse(c, cmd, fail, ERR_NOT_AVAILABLE, "not available in this build");
+        /* no arguments; the cycle checks what tracking needs (registration,
+         * HPL-NAV, the patient in view) against its own state (runtime.c) */
+        break;
     case CMD_SET:
         if (!kin_all_finite(cmd->u.set.v, 12))
             return refuse(c, cmd, fail, ERR_NOT_FINITE, "SET: value not finite");

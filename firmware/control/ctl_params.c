@@ -150,6 +150,8 @@ void ctl_params_default(ctl_params *p)
     p->meas_vel_factor = 1.2;
     p->track_err_max = 0.2;
     p->track_err_time = 0.1;
+    trk_params_default(&p->trk);
+    p->trk_hold_fault = 1.0;
 }
 
 int ctl_params_check(const ctl_params *p, char *why, size_t why_len)

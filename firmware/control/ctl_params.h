@@ -40,6 +40,7 @@
 
 #include "kin/kin_ik.h"
 #include "kin/pa10_kin.h"
+#include "nav/trk_law.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -161,6 +162,10 @@ typedef struct {
     double meas_vel_factor;    /* fault when |qd| > meas_vel_factor * qd_max */
     double track_err_max;      /* |qd_meas - qd_cmd_prev| above this ... [rad/s] */
     double track_err_time;     /* ... for at least this long is a fault [s] */
+
+    /* TRK, patient tracking (control/trk.h, nav/trk_law.h; [trk] keys). */
+    trk_params trk;
+    double trk_hold_fault;     /* a hold (patient not seen) this long is FAULT_NAV [s] */
 } ctl_params;
 
 /* The defaults; see docs/controllers.md for the reasons behind each number. */

@@ -41,6 +41,12 @@ void tcl_rob_init(tcl_rob *r, const ctl_params *p, double hold_kp, const double 
     lin_init(&r->lin);
     gvf_params_default(&r->gp);
     gvf_init(&r->gvf);
+    trk_ctl_init(&r->trk, &r->p.trk, r->p.trk_hold_fault);
+}
+
+void tcl_rob_set_nav_input(tcl_rob *r, const trk_input *in)
+{
+    r->nav_in = *in;
 }
 
 void tcl_rob_set_guidance_input(tcl_rob *r, const double wrench_base[6], unsigned switches,
@@ -211,7 +217,8 @@ int tcl_rob_gvf_accel_limit(const ctl_params *p, const double qd_prev[6], double
 }
 
 /* Starts (INIT) or updates (in place) the controller of the pending command. */
-static void start_pending(tcl_rob *r, const ctl_joint_state *js, double t, int in_place)
+static void start_pending(tcl_rob *r, const ctl_joint_state *js, const pa10_fk *fk, double t,
+                          int in_place)
 {
     const command *c = &r->pending;
     double tc = t - r->t_start; /* controller time */
@@ -267,6 +274,24 @@ static void start_pending(tcl_rob *r, const ctl_joint_state *js, double t, int i
             r->gvf_holding = 0;
         break;
     }
+    case CMD_TRK:
+        /* TRK again while tracking: the relation is fixed anew from here */
+        trk_ctl_init(&r->trk, &r->p.trk, r->p.trk_hold_fault);
+        if (trk_ctl_start(&r->trk, &r->nav_in, fk) != TRK_CTL_OK) {
+            /* the runtime checked readiness; the sample went away since */
+            r->ended_seq = c->wait ? c->seq : 0;
+            r->ended_kind = (uint8_t)CMD_TRK;
+            r->ended_code = ERR_NOT_AVAILABLE;
+            r->ended_reason = r->trk.reason;
+            r->pending_mode = ROB_PENDING_NONE;
+            r->next = ROB_HOLD;
+            r->sub = ROB_HOLD;
+            memcpy(r->hold_q, js->q, sizeof(r->hold_q));
+            r->active_seq = 0;
+            r->active_wait = 0;
+            return;
+        }
+        break;
     default:
         break;
     }
@@ -286,10 +311,15 @@ int tcl_rob_standing(const tcl_rob *r)
 /* INIT -> next: the transition cycle. Starts the pending controller (if
  * any) from the measured state and holds the previous command for this one
  * cycle (the safety layer's acceleration limit makes the hand-over smooth). */
-static void init_pass(tcl_rob *r, const ctl_joint_state *js, double t, double qd[6])
+static void init_pass(tcl_rob *r, const ctl_joint_state *js, const pa10_fk *fk, double t,
+                      double qd[6])
 {
     if (r->pending_mode != ROB_PENDING_NONE)
-        start_pending(r, js, t, 0);
+        start_pending(r, js, fk, t, 0);
+    if (r->sub == ROB_HOLD) {   /* the start was refused (TRK): hold */
+        memcpy(qd, r->qd_prev, 6 * sizeof(double));
+        return;
+    }
     if (r->next == ROB_HOLD)
         memcpy(r->hold_q, js->q, sizeof(r->hold_q));
     r->sub = r->next;
@@ -364,6 +394,26 @@ static void step_gvf(tcl_rob *r, const ctl_joint_state *js, const pa10_fk *fk, d
     }
 }
 
+/* TRK: the tracking controller; a stop ramps to zero and ends the task with
+ * its reason, a lost patient marker becomes FAULT_NAV (the runtime). */
+static void step_trk(tcl_rob *r, const pa10_fk *fk, double qd[6])
+{
+    trk_ctl_result res = trk_ctl_step(&r->trk, &r->p, &r->nav_in, fk, qd);
+    if (res == TRK_CTL_OK)
+        return;
+    memcpy(qd, r->qd_prev, 6 * sizeof(double)); /* the ramp starts from here */
+    if (res == TRK_CTL_FAULT) {
+        r->nav_fault = r->trk.reason;
+        return; /* the runtime raises FAULT_NAV, which ramps */
+    }
+    uint32_t seq = tcl_rob_ramp(r);
+    r->ended_seq = seq;
+    r->ended_kind = (uint8_t)CMD_TRK;
+    r->ended_code = r->trk.status == TRK_STOP_SPEED ? ERR_VEL_LIMIT
+                                                     : ERR_WORKSPACE;
+    r->ended_reason = r->trk.reason;
+}
+
 /* RAMP -> INIT -> HOLD: the ramp has brought the arm to a stand. */
 static void step_ramp(tcl_rob *r, double qd[6])
 {
@@ -405,11 +455,11 @@ static void step_substate(tcl_rob *r, const ctl_joint_state *js, const pa10_fk *
     case ROB_LIN: lin_step(&r->lin, &r->p, js, tc, qd, &done); break;
     case ROB_GVF: step_gvf(r, js, fk, t, qd); break;
     case ROB_RAMP: step_ramp(r, qd); break;
+    case ROB_TRK: step_trk(r, fk, qd); break;
     case ROB_OFF:
     case ROB_INIT:
-    case ROB_TRK:
     case ROB__COUNT:
-        break; /* TRK: no controller in this build, zero */
+        break;
     }
     if (done)
         note_done(r, done_seq, done_kind);
@@ -434,6 +484,9 @@ uint32_t tcl_rob_exec(tcl_rob *r, const ctl_joint_state *js, const pa10_fk *fk,
     double qd[6] = { 0 };
     *done_seq = 0;
     *done_kind = 0;
+    r->ended_seq = 0;
+    r->ended_reason = NULL;
+    r->nav_fault = NULL;
 
     if (r->sub == ROB_OFF) {
         /* servos off: no controller, no safety state to advance */
@@ -441,10 +494,10 @@ uint32_t tcl_rob_exec(tcl_rob *r, const ctl_joint_state *js, const pa10_fk *fk,
         return 0;
     }
     if (r->sub == ROB_INIT) {
-        init_pass(r, js, t, qd);
+        init_pass(r, js, fk, t, qd);
     } else {
         if (r->pending_mode == ROB_PENDING_IN_PLACE)
-            start_pending(r, js, t, 1);
+            start_pending(r, js, fk, t, 1);
         step_substate(r, js, fk, t, qd, done_seq, done_kind);
     }
     return filter_output(r, js, qd, qd_out);

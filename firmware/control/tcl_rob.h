@@ -45,6 +45,7 @@
 #include "control/lin.h"
 #include "control/ptp.h"
 #include "control/safety.h"
+#include "control/trk.h"
 #include "core/command.h"
 #include "kin/pa10_kin.h"
 #include "vf/gvf.h"
@@ -127,6 +128,16 @@ typedef struct {
     uint8_t gvf_guided;             /* gvf_q_guided is valid (this guidance has guided) */
     double gvf_q_guided[6];         /* joints in the last guided cycle: where a release starts */
     int gvf_error;                  /* ctl_error that ended guidance (0: none) */
+    /* TRK (patient tracking, control/trk.h) */
+    trk_ctl trk;
+    trk_input nav_in;               /* this cycle's navigation input (HPL-NAV) */
+    /* A task that ended by itself with an error this cycle (TRK's stop): the
+     * runtime sends its TSK-DONE with ended_code and ended_reason. */
+    uint32_t ended_seq;
+    uint8_t ended_kind;
+    int ended_code;                 /* cmd_error */
+    const char *ended_reason;       /* static text */
+    const char *nav_fault;          /* TRK: the patient's marker lost too long (FAULT_NAV) */
 } tcl_rob;
 
 /* Initialization stage. */
@@ -143,6 +154,9 @@ uint32_t tcl_rob_ramp(tcl_rob *r);
  * faulty (guidance then holds). */
 void tcl_rob_set_guidance_input(tcl_rob *r, const double wrench_base[6], unsigned switches,
                                 int valid);
+
+/* TRK's navigation input of this cycle (before tcl_rob_exec). */
+void tcl_rob_set_nav_input(tcl_rob *r, const trk_input *in);
 
 /* Servos off: output zero, forget the controllers. */
 void tcl_rob_off(tcl_rob *r);

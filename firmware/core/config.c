@@ -3,6 +3,8 @@
  */
 #include "config.h"
 
+#include "nav/trk_law.h"
+
 #include <errno.h>
 #include <ini.h>
 #include <math.h>
@@ -13,6 +15,7 @@
 #include <strings.h>
 
 #include "core/numlist.h"
+#include "nav/trk_law.h"
 #include "hal.h"
 
 #define DEG (M_PI / 180.0)
@@ -95,6 +98,22 @@ void config_defaults(modicas_config *c)
     c->hold_kp = 10.0;
     c->tracking_tol = 0.2;
     c->tracking_time = 0.25;
+    {
+        trk_params tp;
+        trk_params_default(&tp);
+        c->trk_kp_pos = tp.kp_pos;
+        c->trk_kp_ori = tp.kp_ori;
+        c->trk_v_max = tp.v_max;
+        c->trk_w_max = tp.w_max;
+        c->trk_d_max = tp.d_max;
+        c->trk_v_patient_max = tp.v_patient_max;
+        c->trk_hold_after = tp.hold_after;
+        c->trk_extrap_max = tp.extrap_max;
+        c->trk_alpha = tp.alpha;
+        c->trk_beta = tp.beta;
+        c->trk_compensate = tp.compensate;
+        c->trk_hold_fault = 1.0;
+    }
     c->overrun_limit = 10;
 }
 
@@ -176,6 +195,18 @@ static const key_desc keys[] = {
     D("fts", "stale_ms", fts_stale_time, 1, 1e-3, 0.0, 1000.0),
     D("loops", "hpl_nav_timeout_ms", nav_timeout, 1, 1e-3, 0.0, 10000.0),
     { "control", "ik", K_IK, OFF(ik), 1, 1, 0, 0, 0 },
+    D("trk", "kp_pos", trk_kp_pos, 1, 1.0, 0.1, 200.0),
+    D("trk", "kp_ori", trk_kp_ori, 1, 1.0, 0.1, 200.0),
+    D("trk", "v_max_mm_s", trk_v_max, 1, 1e-3, 1.0, 250.0),
+    D("trk", "w_max_deg_s", trk_w_max, 1, DEG, 1.0, 90.0),
+    D("trk", "d_max_mm", trk_d_max, 1, 1e-3, 1.0, 200.0),
+    D("trk", "patient_v_max_mm_s", trk_v_patient_max, 1, 1e-3, 1.0, 500.0),
+    D("trk", "hold_after_ms", trk_hold_after, 1, 1e-3, 1.0, 1000.0),
+    D("trk", "extrapolate_max_ms", trk_extrap_max, 1, 1e-3, 0.0, 500.0),
+    D("trk", "filter_alpha", trk_alpha, 1, 1.0, 0.01, 1.0),
+    D("trk", "filter_beta", trk_beta, 1, 1.0, 0.001, 1.9),
+    { "trk", "compensate", K_BOOL, OFF(trk_compensate), 1, 1, 0, 1, 0 },
+    D("trk", "hold_fault_s", trk_hold_fault, 1, 1.0, 0.05, 60.0),
     D("control", "cmd_timeout_s", cmd_timeout, 1, 1.0, 0.001, 10.0),
     D("control", "ptp_kp", ptp_kp, 1, 1.0, 0.0, 1000.0),
     D("control", "lin_kp_pos", lin_kp_pos, 1, 1.0, 0.0, 1000.0),

@@ -107,6 +107,18 @@ typedef struct {
     /* [control] */
     ik_method ik;
     double cmd_timeout;          /* JVEL/CVEL set point age that ramps to zero [s] */
+
+    /* [trk] patient tracking (control/trk.h, nav/trk_law.h; docs/controllers.md TRK) */
+    double trk_kp_pos, trk_kp_ori;   /* [1/s] */
+    double trk_v_max;            /* [m/s] */
+    double trk_w_max;            /* [rad/s] */
+    double trk_d_max;            /* patient displacement that stops [m] */
+    double trk_v_patient_max;    /* patient speed that stops [m/s] */
+    double trk_hold_after;       /* sample age that holds [s] */
+    double trk_extrap_max;       /* longest latency extrapolation [s] */
+    double trk_alpha, trk_beta;  /* the alpha-beta filter */
+    int trk_compensate;          /* 0/1: latency compensation */
+    double trk_hold_fault;       /* a hold this long is FAULT_NAV [s] */
     double ptp_kp;               /* [1/s] */
     double lin_kp_pos, lin_kp_ori; /* [1/s] */
     double ptp_tol;              /* [rad] */

@@ -672,9 +672,46 @@ static void cmd_motion(modicas_runtime *rt, const command *c)
     post_ack(rt, ACK_CMD_DONE, c, ERR_NONE, NULL);
 }
 
+/* RUNNING: TRK, patient tracking (control/trk.h), once it can start: a
+ * registration, HPL-NAV running, the patient's marker in the newest frame. */
 static void cmd_trk(modicas_runtime *rt, const command *c)
 {
-    post_ack(rt, ACK_CMD_FAIL, c, ERR_NOT_AVAILABLE, "not available in this build");
+    const char *why = NULL;
+    if (!rt->nav_registered)
+        why = "TRK: no registration of the camera to the robot ([nav] registration)";
+    else if (!rt->task[TASK_HPL_NAV].running || !rt->nav.supported)
+        why = "TRK: HPL-NAV is not running (no navigation system)";
+    else if (!rt->nav.frames || !rt->nav.last.body[HAL_NAV_PATIENT].valid)
+        why = "TRK: the patient's marker is not in view";
+    if (why) {
+        post_ack(rt, ACK_CMD_FAIL, c, ERR_NOT_AVAILABLE, why);
+        return;
+    }
+    cmd_motion(rt, c);
+}
+
+/* TRK's input of this cycle: the registration and HPL-NAV's newest frame of
+ * the patient's rigid body. */
+static void set_nav_input(modicas_runtime *rt)
+{
+    trk_input in;
+    memset(&in, 0, sizeof(in));
+    in.base_T_cam = rt->nav_base_T_cam;
+    in.registered = rt->nav_registered;
+    in.running = rt->task[TASK_HPL_NAV].running && rt->nav.supported;
+    const hal_nav_body *b = &rt->nav.last.body[HAL_NAV_PATIENT];
+    if (rt->nav.frames && rt->nav.last.n_bodies > HAL_NAV_PATIENT && b->valid) {
+        kin_quat q = { b->q[0], b->q[1], b->q[2], b->q[3] };
+        if (kin_quat_normalize(&q, &q) == KIN_OK) {
+            kin_quat_to_rot(&q, &in.cam_T_mp.R);
+            memcpy(in.cam_T_mp.p.v, b->p, sizeof(in.cam_T_mp.p.v));
+            in.valid = 1;
+        }
+    }
+    in.stamp_ns = rt->nav.last.stamp_ns;
+    in.seq = rt->nav.last.seq;
+    in.now_ns = rt->robot.stamp_ns;
+    tcl_rob_set_nav_input(&rt->rob, &in);
 }
 
 /* The comm side (firmware/comm/comm_dds.c) found that the owning host's DDS
@@ -870,7 +907,18 @@ int runtime_cycle(modicas_runtime *rt)
         /* guidance inputs from HPL-FTS (held at zero when it is not valid) */
         tcl_rob_set_guidance_input(&rt->rob, rt->fts.out.wrench_base, rt->fts.out.switches,
                                    rt->task[TASK_HPL_FTS].running && rt->fts.out.valid);
+        set_nav_input(rt);
         rt->last_safety = tcl_rob_exec(&rt->rob, &js, &rt->fk, rt->t, qd_cmd, &done, &done_kind);
+        if (rt->rob.ended_seq) {
+            /* a task that ended by itself with an error (TRK's stop) */
+            command t;
+            memset(&t, 0, sizeof(t));
+            t.seq = rt->rob.ended_seq;
+            t.kind = (cmd_kind)rt->rob.ended_kind;
+            post_ack(rt, ACK_TSK_DONE, &t, (cmd_error)rt->rob.ended_code, rt->rob.ended_reason);
+        }
+        if (rt->rob.nav_fault && !(rt->faults & FAULT_NAV))
+            raise_fault(rt, FAULT_NAV | FAULT_TASK, rt->rob.nav_fault);
         if (done) {
             command t;
             memset(&t, 0, sizeof(t));

@@ -157,6 +157,10 @@ typedef struct {
     tcl_rob rob;
     hpl_fts fts;
     hpl_nav nav;
+    /* The navigation registration (robot base to camera) that TRK uses:
+     * loaded at INIT from [nav] registration (docs/navigation.md). */
+    kin_pose nav_base_T_cam;
+    uint8_t nav_registered;
 
     hal_robot_state robot;
     hal_robot_command out;

@@ -54,4 +54,16 @@ void runtime_ctl_from_config(const modicas_config *cfg, const pa10_kin_params *k
     p->adj.dt = dt;
     p->track_err_max = cfg->tracking_tol;
     p->track_err_time = cfg->tracking_time;
+    p->trk.kp_pos = cfg->trk_kp_pos;
+    p->trk.kp_ori = cfg->trk_kp_ori;
+    p->trk.v_max = cfg->trk_v_max;
+    p->trk.w_max = cfg->trk_w_max;
+    p->trk.d_max = cfg->trk_d_max;
+    p->trk.v_patient_max = cfg->trk_v_patient_max;
+    p->trk.hold_after = cfg->trk_hold_after;
+    p->trk.extrap_max = cfg->trk_extrap_max;
+    p->trk.alpha = cfg->trk_alpha;
+    p->trk.beta = cfg->trk_beta;
+    p->trk.compensate = (uint8_t)(cfg->trk_compensate != 0);
+    p->trk_hold_fault = cfg->trk_hold_fault;
 }

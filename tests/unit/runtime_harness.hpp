@@ -52,7 +52,8 @@ struct RunResult {
 
 inline RunResult runScenario(const std::string &hal, const std::string &text,
                              const std::function<void(modicas_config &)> &mod = {},
-                             double max_time = 0.0) {
+                             double max_time = 0.0,
+                             const std::function<void(modicas_runtime &)> &after_open = {}) {
   static std::unique_ptr<modicas_runtime> rt(new modicas_runtime);
   static std::unique_ptr<scenario> sc(new scenario);
   RunResult res;
@@ -73,6 +74,7 @@ inline RunResult runScenario(const std::string &hal, const std::string &text,
     res.error = err;
     return res;
   }
+  if (after_open) after_open(*rt);
   cpm parser;
   cpm_init(&parser, rt.get());
   exec_options eo{};

@@ -220,8 +220,6 @@ TEST(ProtoCpm, MalformedAndImplausibleCommandsInRunning) {
   setik.u.set.var = VAR_IK;
   auto setik_bad = t.pkt(setik);
   setik_bad[PROTO_HEADER_SIZE] = 5;
-  command trk{};
-  trk.kind = CMD_TRK;
   command init{};
   init.kind = CMD_INIT;
   for (double &x : init.u.config.tcp) x = NAN;
@@ -237,7 +235,6 @@ TEST(ProtoCpm, MalformedAndImplausibleCommandsInRunning) {
                    {"LIN outside the workspace", t.pkt(lin_far), ERR_WORKSPACE},
                    {"UNLOCK with a 9", unlock_bad, ERR_OUT_OF_RANGE},
                    {"SET_IK 5", setik_bad, ERR_OUT_OF_RANGE},
-                   {"TRK in this build", t.pkt(trk), ERR_NOT_AVAILABLE},
                    {"INIT while running", t.pkt(init), ERR_WRONG_STATE},
                    {"STOP from another host", t.pkt(stop), ERR_NOT_OWNER, kOther},
                    {"PTP from another host", t.pkt(ptp), ERR_NOT_OWNER, kOther},

@@ -216,7 +216,7 @@ TEST(RuntimeStates, TheCommandTableIsFigure46) {
 // The runtime's replies against the same literal table, through the real
 // path: a command the state does not take gets CMD-FAIL WRONG_STATE and
 // changes nothing; one it takes gets a reply that is not WRONG_STATE (it may
-// still be refused for its own reason: brakes, TRK not available).
+// still be refused for its own reason: brakes, TRK without a registration).
 TEST(RuntimeStates, EveryCommandIsRefusedInEveryStateThatDoesNotTakeIt) {
   int refused = 0, taken = 0;
   for (sys_state s : {SYS_CONFIG, SYS_WAIT, SYS_RUNNING}) {
@@ -256,11 +256,13 @@ TEST(RuntimeStates, OnlyTheInitHostMayCommand) {
   EXPECT_EQ(stateAt(r, 15), SYS_RUNNING);
 }
 
-TEST(RuntimeStates, MotionNeedsReleasedBrakesAndTrkIsNotAvailable) {
+TEST(RuntimeStates, MotionNeedsReleasedBrakesAndTrkNeedsARegistration) {
   RunResult r = runScenario("ideal", "@0 INIT\n@1 START\n@5 PTP 0 30 90 0 60 0\n@6 GVF axis l=0,1,0\n@7 TRK\n@20 EXIT\n");
   EXPECT_TRUE(r.has(3, ACK_CMD_FAIL, ERR_BRAKES));
   EXPECT_TRUE(r.has(4, ACK_CMD_FAIL, ERR_BRAKES));
-  EXPECT_TRUE(r.has(5, ACK_CMD_FAIL, ERR_NOT_AVAILABLE));
+  EXPECT_TRUE(r.has(5, ACK_CMD_FAIL, ERR_NOT_AVAILABLE));  // no [nav] registration
+  ASSERT_NE(r.find(5, ACK_CMD_FAIL), nullptr);
+  EXPECT_NE(std::string(r.find(5, ACK_CMD_FAIL)->reason).find("registration"), std::string::npos);
 }
 
 TEST(RuntimeStates, ImplausibleCommandsAreRefusedWithTheirOwnCodeAndChangeNothing) {
