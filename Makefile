@@ -107,7 +107,7 @@ SIM_LIBS := -lmujoco -lEGL -lOpenGL -lpng -lz
 # The HAL instances a program links (they register themselves: hal_registry.h;
 # -u pulls each one's object out of its archive). The target has the real
 # arm's and the integrator; the plant comes to it as a module.
-HAL_LINKED     := ideal pa10_can
+HAL_LINKED     := ideal pa10_can ndi
 HAL_LINKED_SIM := $(HAL_LINKED) mujoco
 hal_link        = $(foreach h,$(1),-Wl,-u,modicas_hal_$(h))
 
