@@ -83,6 +83,10 @@ static void usage(FILE *out)
             "  --snapshot FILE.png   render the plant at the end (mujoco)\n"
             "  --stats-json FILE     timing statistics of the run\n"
             "  --can IFACE           CAN interface for --hal pa10_can\n"
+            "  --nav NAME            navigation instance, apart from the arm's: ndi, mujoco,\n"
+            "                        none (default: the arm's instance if it has a camera)\n"
+            "  --ndi HOST[:PORT]     the NDI tracker for --nav ndi (default port 8765;\n"
+            "                        alone it implies --nav ndi; docs/ndi.md)\n"
             "  --dds, --no-dds       commands, acks and telemetry over Cyclone DDS\n"
             "                        (docs/protocol.md); default: on without --scenario,\n"
             "                        off with one (--domain turns it on)\n"
@@ -125,14 +129,17 @@ static void write_stats(const char *path, const exec_stats *st, const modicas_ru
             "\"sim_time_s\": %.6f, \"speed_x_realtime\": %.3f, "
             "\"late_p50_s\": %.9f, \"late_p99_s\": %.9f, \"late_p999_s\": %.9f, \"late_max_s\": %.9f, "
             "\"compute_p50_s\": %.9f, \"compute_p99_s\": %.9f, \"compute_max_s\": %.9f, "
-            "\"pace_resyncs\": %" PRIu64 ", \"final_state\": \"%s\", \"faults\": %u}\n",
+            "\"pace_resyncs\": %" PRIu64 ", \"final_state\": \"%s\", \"faults\": %u, "
+            "\"nav_instance\": \"%s\", \"nav_frames\": %" PRIu64 ", \"nav_frame_number\": %u}\n",
             st->cycles, st->overruns, st->wall_time, st->sim_time,
             st->wall_time > 0 ? st->sim_time / st->wall_time : 0.0,
             exec_hist_percentile(st->late_hist, 0.5), exec_hist_percentile(st->late_hist, 0.99),
             exec_hist_percentile(st->late_hist, 0.999), st->late_max,
             exec_hist_percentile(st->compute_hist, 0.5),
             exec_hist_percentile(st->compute_hist, 0.99), st->compute_max,
-            st->pace_resyncs, sys_state_name(rt->state), rt->faults);
+            st->pace_resyncs, sys_state_name(rt->state), rt->faults,
+            rt->cfg.nav[0] ? rt->cfg.nav : (rt->hal ? rt->hal->name : ""), rt->nav.frames,
+            rt->nav.last.frame_number);
     fclose(f);
 }
 
@@ -249,6 +256,8 @@ int main(int argc, char **argv)
         { "snapshot", required_argument, 0, 'S' },
         { "stats-json", required_argument, 0, 'j' },
         { "can", required_argument, 0, 'n' },
+        { "nav", required_argument, 0, 'N' },
+        { "ndi", required_argument, 0, 'I' },
         { "dds", no_argument, 0, 'D' },
         { "no-dds", no_argument, 0, 'X' },
         { "domain", required_argument, 0, 'd' },
@@ -264,6 +273,7 @@ int main(int argc, char **argv)
     };
     const char *hal = NULL, *clock = NULL, *config = NULL, *scen_path = NULL;
     const char *tel = NULL, *acklog = NULL, *snapshot = NULL, *stats = NULL, *can = NULL;
+    const char *nav = NULL, *ndi = NULL;
     double pace = -1, rate = -1, max_time = -1;
     int verbose = 0;
     int check_rt = 0, json = 0;
@@ -288,6 +298,8 @@ int main(int argc, char **argv)
         case 'S': snapshot = optarg; break;
         case 'j': stats = optarg; break;
         case 'n': can = optarg; break;
+        case 'N': nav = optarg; break;
+        case 'I': ndi = optarg; break;
         case 'D': dds = 1; break;
         case 'X': dds = 0; break;
         case 'd': domain = strtod(optarg, &end); if (dds < 0) dds = 1; break;
@@ -334,6 +346,22 @@ int main(int argc, char **argv)
             return 2;
         }
         strcpy(cfg.can_iface, can);
+    }
+    if (nav) {
+        if (strlen(nav) >= sizeof(cfg.nav)) {
+            fprintf(stderr, "modicasd: --nav: name too long\n");
+            return 2;
+        }
+        strcpy(cfg.nav, nav);
+    }
+    if (ndi) {
+        if (strlen(ndi) >= sizeof(cfg.nav_addr)) {
+            fprintf(stderr, "modicasd: --ndi: address too long\n");
+            return 2;
+        }
+        strcpy(cfg.nav_addr, ndi);
+        if (!nav && cfg.nav[0] == '\0')
+            strcpy(cfg.nav, "ndi"); /* --ndi alone: the tracker */
     }
     if (clock) {
         if (strcmp(clock, "sim") == 0)

@@ -556,8 +556,13 @@ static void *reader(void *arg)
             }
         }
         if (poll_bx(d) != 0) {
+            /* the link is lost: wait as after a failed attempt, so that a
+             * drop always shows as a pause of the frames (HPL-NAV's timeout) */
             link_close(d);
             atomic_fetch_add(&d->disconnects, 1);
+            for (int i = 0; i < NDI_RECONNECT_MS / 10 && !atomic_load(&d->stop); i++)
+                sleep_until(mono_ns() + 10000000u);
+            next = mono_ns();
             continue;
         }
         next += period;

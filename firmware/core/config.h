@@ -49,6 +49,11 @@ typedef struct {
     char hal[CFG_HAL_NAME_LEN];
     char model[CFG_PATH_LEN];    /* MJCF for the mujoco plant ("" = built-in path) */
     char can_iface[CFG_HAL_NAME_LEN];
+    /* the navigation instance, chosen apart from the arm's (docs/ndi.md):
+     * "" = the arm's instance if it has a navigation system, "none" = off */
+    char nav[CFG_HAL_NAME_LEN];
+    char nav_addr[CFG_PATH_LEN];   /* HOST[:PORT] of an NDI tracker (instance ndi) */
+    char nav_tool[3][CFG_PATH_LEN]; /* tool definition files (robot, patient, pointer); "" none */
     /* the CAN link as the PC must have it (the service's can-setup brings
      * it up so, modicasd --check-rt checks it) */
     int can_bitrate;             /* [bit/s] */

@@ -214,6 +214,47 @@ static void take_sim_events(modicas_runtime *rt)
 
 /* ---- start-up ----------------------------------------------------------------------- */
 
+/* The navigation instance (docs/ndi.md): [hal] nav "" takes the arm's if it
+ * has a navigation system, "none" none, another name opens that instance
+ * with the arm's options plus the tracker's address and tool files. */
+static int open_nav(modicas_runtime *rt, const hal_options *arm, char *err, size_t errlen)
+{
+    const char *name = rt->cfg.nav;
+    rt->nav_hal = NULL;
+    if (name[0] == '\0') {
+        if (rt->hal->caps & HAL_CAP_NAV)
+            rt->nav_hal = rt->hal;
+        return 0;
+    }
+    if (strcmp(name, "none") == 0)
+        return 0;
+    if (strcmp(name, rt->hal->name) == 0) {
+        rt->nav_hal = rt->hal;
+        return 0;
+    }
+    char why[160] = "";
+    hal_instance *n = NULL;
+    if (hal_lookup(name, &n, why, sizeof(why)) != HAL_OK) {
+        snprintf(err, errlen, "navigation instance '%s': %s", name, why[0] ? why : "not found");
+        return -1;
+    }
+    if (!(n->caps & HAL_CAP_NAV)) {
+        snprintf(err, errlen, "navigation instance '%s' has no navigation system", name);
+        return -1;
+    }
+    hal_options o = *arm;
+    o.nav_addr = rt->cfg.nav_addr[0] ? rt->cfg.nav_addr : NULL;
+    for (int b = 0; b < 3; b++)
+        o.nav_tool_files[b] = rt->cfg.nav_tool[b][0] ? rt->cfg.nav_tool[b] : NULL;
+    int rc = hal_open(n, &o);
+    if (rc != HAL_OK) {
+        snprintf(err, errlen, "navigation instance '%s': open failed: %s", name, hal_strerror(rc));
+        return -1;
+    }
+    rt->nav_hal = n;
+    return 0;
+}
+
 int runtime_open(modicas_runtime *rt, const modicas_config *cfg, char *err, size_t errlen)
 {
     memset(rt, 0, sizeof(*rt));
@@ -300,6 +341,11 @@ int runtime_open(modicas_runtime *rt, const modicas_config *cfg, char *err, size
         return -1;
     }
     (void)hpl_fts_init(&rt->fts, &fp); /* checked by hpl_fts_params_from_config() */
+    if (open_nav(rt, &o, err, errlen) != 0) {
+        hal_close(rt->hal);
+        rt->state = SYS_EXIT;
+        return -1;
+    }
     hpl_nav_init(&rt->nav, rt->cfg.nav_timeout);
     /* Hardware is up and the defaults are set: the initialization state is
      * done; wait for a host in the configuration state. */
@@ -318,6 +364,9 @@ void runtime_close(modicas_runtime *rt)
         hal_robot_write(rt->hal, &off);
         hal_close(rt->hal);
     }
+    if (rt->nav_hal && rt->nav_hal != rt->hal)
+        hal_close(rt->nav_hal);
+    rt->nav_hal = NULL;
     rt->closed = 1;
     rt->state = SYS_EXIT;
 }
@@ -841,7 +890,7 @@ int runtime_cycle(modicas_runtime *rt)
         task_loop *tn = &rt->task[TASK_HPL_NAV];
         if (tn->running && rt->tick % tn->divider == 0) {
             tn->cycles++;
-            int nr = hpl_nav_exec(&rt->nav, rt->hal, rt->robot.stamp_ns);
+            int nr = hpl_nav_exec(&rt->nav, rt->nav_hal, rt->robot.stamp_ns);
             if (nr != 0 && !(rt->faults & FAULT_NAV))
                 raise_fault(rt, FAULT_NAV | FAULT_TASK,
                             nr == HPL_NAV_E_TIMEOUT ? "navigation system: no camera frame within the timeout"

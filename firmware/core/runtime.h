@@ -140,6 +140,7 @@ typedef struct {
 typedef struct {
     modicas_config cfg;
     hal_instance *hal;
+    hal_instance *nav_hal;          /* HPL-NAV's instance: hal, another (--nav), or NULL (none) */
     pa10_kin_params kin;
     double dt;                      /* control period [s] */
 

@@ -17,6 +17,10 @@ int hpl_nav_exec(hpl_nav *n, hal_instance *hal, uint64_t now_ns)
 {
     if (!n->supported)
         return 0;
+    if (!hal) { /* no navigation instance (--nav none, an arm without one) */
+        n->supported = 0;
+        return 0;
+    }
     hal_nav_frame f;
     int rc = hal_nav_read(hal, &f);
     if (rc == HAL_ENOTSUP) {

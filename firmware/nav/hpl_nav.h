@@ -37,7 +37,8 @@ typedef struct {
 /* timeout_s: a camera that sends no frame for this long (from the loop's
  * start, or since the last frame) is lost; 0 turns the check off. */
 void hpl_nav_init(hpl_nav *n, double timeout_s);
-/* Returns 0 (also when nothing new or not supported), HPL_NAV_E_HAL on a HAL
+/* hal: the navigation instance, NULL for none (the loop stays idle).
+ * Returns 0 (also when nothing new or not supported), HPL_NAV_E_HAL on a HAL
  * error, HPL_NAV_E_TIMEOUT when the camera is silent for the timeout. */
 int hpl_nav_exec(hpl_nav *n, hal_instance *hal, uint64_t now_ns);
 

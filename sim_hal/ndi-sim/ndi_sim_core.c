@@ -250,7 +250,7 @@ static size_t bx_reply(ndi_sim *s, uint64_t now_ns, uint8_t *out, size_t cap)
     s->bx_count++;
     s->bx_total++;
     if (c->bad_crc_every > 0 && s->bx_total % (uint64_t)c->bad_crc_every == 0) {
-        out[len - 1] ^= 0x5A; /* the body CRC no longer matches */
+        out[len / 2] ^= 0x10; /* a body byte changed, its CRC kept: the CRC no longer matches */
         s->bad_crc_sent++;
     }
     return len;
