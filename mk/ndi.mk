@@ -45,3 +45,12 @@ ndi-bench: $(BIN)/bench_nav
 TEST_STEPS  += ndi-test
 TEST_BINS   += $(BIN)/ndi_tests $(BIN)/ndi-sim
 BENCH_STEPS += ndi-bench
+
+# The byte level's libFuzzer harness (DEVELOPERS.md "Fuzzing"): one more name
+# for fuzz.mk's fuzz-test and fuzz (its recipes take FUZZ_NAMES when they run).
+FUZZ_SRC_ndi_bx := hal/ndi_bx.c
+$(eval $(call FUZZ_RULE,ndi_bx))
+FUZZ_NAMES += ndi_bx
+FUZZ_BINS  += $(BIN)/fuzz_ndi_bx
+fuzz-build fuzz-test fuzz: $(BIN)/fuzz_ndi_bx
+TEST_BINS  += $(BIN)/fuzz_ndi_bx
