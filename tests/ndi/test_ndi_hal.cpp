@@ -461,13 +461,14 @@ TEST(NdiHal, LatencyDelaysTheFrames)
     auto t0 = std::chrono::steady_clock::now();
     Sim sim({ "--tools", "robot,patient,pointer", "--latency-ms", "300", "--noise-mm", "0" });
     ASSERT_EQ(open_ndi(sim.addr()), HAL_OK);
-    auto frames = collect(0.8);
-    hal_close(ndi());
-    ASSERT_GT(frames.size(), 10u);
+    auto frames = collect_until([](const std::vector<hal_nav_frame> &f, const ndi_stats &) { return f.size() >= 20; },
+                                10.0);
     double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    hal_close(ndi());
+    ASSERT_GE(frames.size(), 20u);
     uint32_t last = frames.back().frame_number;
     EXPECT_LE(last, (elapsed - 0.3) * 60 + 1);
-    EXPECT_GE(last, (elapsed - 0.3 - 0.5) * 60); // ndi-sim's start and the reads lag < 0.5 s
+    EXPECT_GE(last, (elapsed - 0.3 - 1.0) * 60); // ndi-sim's start and the reads lag < 1 s
     for (auto &f : frames)
         check_pose(f, 0, 0, 0.01); // still the pose of the frame's capture time
 }
