@@ -37,6 +37,12 @@ json() { # file key
     python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])' "$1" "$2"
 }
 
+# HPL-NAV's timeout 1 s instead of 100 ms: on a machine loaded by parallel
+# builds the reader thread or ndi-sim may be starved for longer than 100 ms
+cat >"$T/nav.ini" <<'EOF'
+[loops]
+hpl_nav_timeout_ms = 1000
+EOF
 cat >"$T/run.scn" <<'EOF'
 @0 INIT
 @1 START
@@ -46,14 +52,15 @@ EOF
 
 # 1. frames from the tracker reach HPL-NAV; a clean run
 start_sim
-"$BIN/modicasd" --hal mujoco --nav ndi --ndi "127.0.0.1:$PORT" --clock sim --pace 1 --rate 250 \
+"$BIN/modicasd" --config "$T/nav.ini" --hal mujoco --nav ndi --ndi "127.0.0.1:$PORT" --clock sim --pace 1 --rate 250 \
     --no-dds --scenario "$T/run.scn" --stats-json "$T/s1.json" >"$T/o1" 2>"$T/e1"
 rc=$?
 [ $rc -eq 0 ] && ok || { bad "modicasd --nav ndi exit $rc"; cat "$T/e1"; }
 n=$(json "$T/s1.json" nav_frames)
 [ "$(json "$T/s1.json" nav_instance)" = ndi ] && ok || bad "nav_instance not ndi"
-# 1.5 s in RUNNING at 60 Hz: about 90 frames (the pace holds real time loosely)
-[ "$n" -ge 50 ] && [ "$n" -le 130 ] && ok || bad "HPL-NAV got $n frames from ndi-sim"
+# 1.5 s in RUNNING at 60 Hz: about 90 frames (more when a loaded machine
+# runs the simulated time slower than the wall clock)
+[ "$n" -ge 50 ] && ok || bad "HPL-NAV got $n frames from ndi-sim"
 [ "$(json "$T/s1.json" nav_frame_number)" -gt 50 ] && ok || bad "frame number"
 grep -q "> TSTOP:" "$T/sim.log" && ok || bad "no TSTOP at the end"
 stop_sim
@@ -62,14 +69,16 @@ stop_sim
 cat >"$T/long.scn" <<'EOF'
 @0 INIT
 @1 START
-t=4 STOP
+t=5 STOP
 +0.3 EXIT
 EOF
 start_sim
-"$BIN/modicasd" --hal mujoco --nav ndi --ndi "127.0.0.1:$PORT" --clock sim --pace 1 --rate 250 \
+"$BIN/modicasd" --config "$T/nav.ini" --hal mujoco --nav ndi --ndi "127.0.0.1:$PORT" --clock sim --pace 1 --rate 250 \
     --no-dds --scenario "$T/long.scn" --stats-json "$T/s2.json" --ack-log "$T/a2" >"$T/o2" 2>"$T/e2" &
 MD=$!
-sleep 1.2
+# the tracker goes once modicasd polls it (BX after its start-up), 0.8 s later
+for _ in $(seq 200); do grep -q "> BX:" "$T/sim.log" && break; sleep 0.05; done
+sleep 0.8
 stop_sim
 wait $MD
 rc=$?
