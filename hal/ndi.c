@@ -415,11 +415,12 @@ static void publish(ndi_data *d, const hal_nav_frame *f)
     uint64_t w[NDI_FRAME_WORDS];
     memset(w, 0, sizeof(w));
     memcpy(w, f, sizeof(*f));
+    /* No fences (TSan cannot model them): each word is a release store, so
+     * a reader that sees any new word also sees the odd sequence number. */
     unsigned s = atomic_load_explicit(&d->seq, memory_order_relaxed);
     atomic_store_explicit(&d->seq, s + 1, memory_order_relaxed);
-    atomic_thread_fence(memory_order_release);
     for (size_t i = 0; i < NDI_FRAME_WORDS; i++)
-        atomic_store_explicit(&d->words[i], w[i], memory_order_relaxed);
+        atomic_store_explicit(&d->words[i], w[i], memory_order_release);
     atomic_store_explicit(&d->seq, s + 2, memory_order_release);
 }
 
@@ -713,8 +714,7 @@ static int ndi_nav_read(hal_instance *inst, hal_nav_frame *f)
         if (s0 & 1u)
             continue;
         for (size_t i = 0; i < NDI_FRAME_WORDS; i++)
-            w[i] = atomic_load_explicit(&d->words[i], memory_order_relaxed);
-        atomic_thread_fence(memory_order_acquire);
+            w[i] = atomic_load_explicit(&d->words[i], memory_order_acquire);
         if (atomic_load_explicit(&d->seq, memory_order_relaxed) != s0)
             continue;
         if (s0 == 0)
