@@ -45,7 +45,7 @@ readelf -p .rodata "$BIN/unit_tests" 2>/dev/null | grep -qF "$src" && ok || bad 
 
 # 3. --help: linked instances and the modules
 out=$("$BIN/modicasd" --help)
-grep -q "linked in: ideal, pa10_can;" <<<"$out" && ok || bad "--help: linked instances: $out"
+grep -q "linked in: ideal, ndi, pa10_can;" <<<"$out" && ok || bad "--help: linked instances: $out"
 grep -q "mujoco (package modicas-sim)" <<<"$out" && ok || bad "--help: module list"
 grep -q "^5 the HAL is a module" <<<"$out" && ok || bad "--help: exit code 5"
 
