@@ -45,11 +45,11 @@ std::string exe_dir()
 struct Sim {
     pid_t pid = -1;
     int port = 0;
-    std::string log;
+    std::string dir, log;
     explicit Sim(std::vector<std::string> args)
     {
         char tmpl[] = "/tmp/ndi_test_XXXXXX";
-        std::string dir = mkdtemp(tmpl);
+        dir = mkdtemp(tmpl);
         std::string ready = dir + "/ready";
         log = dir + "/sim.log";
         std::vector<std::string> argv = { exe_dir() + "/ndi-sim", "--port", "0", "--ready", ready, "-v" };
@@ -81,7 +81,13 @@ struct Sim {
             pid = -1;
         }
     }
-    ~Sim() { stop(); }
+    ~Sim()
+    {
+        stop();
+        unlink((dir + "/ready").c_str());
+        unlink(log.c_str());
+        rmdir(dir.c_str());
+    }
     std::string addr() const { return "127.0.0.1:" + std::to_string(port); }
     std::string log_text() const
     {
