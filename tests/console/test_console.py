@@ -243,9 +243,9 @@ def main():
         span = tel[-1] - tel[-200] if len(tel) > 200 else 0
         rate = 199 / span if span > 0 else 0
         c.check('telemetry reaches a browser at 30-60 Hz', 30 <= rate <= 60, '%.1f Hz' % rate)
-        watch.close()
 
         # a console on another address needs the token
+        console1 = st.console
         url2 = st.start_console([], log='console-token.log', http='127.0.0.2:0')
         token = url2.split('token=')[1] if 'token=' in url2 else ''
         anon = Client(url2)
@@ -258,7 +258,27 @@ def main():
                 bool(token) and h and h['readonly'] and refused is not None and h2 and not h2['readonly'],
                 url2.split('?')[0])
         anon.close()
+
+        # the console dies while jogging: the target's set-point timeout (0.1 s) stops the arm
+        for _ in range(5):
+            watch.send({'type': 'jog', 'axis': 0, 'dir': 1, 'mode': 'jvel'})
+            time.sleep(0.1)
+        moving = withtok.latest('tel')['qd_degs'][0]
+        mark = withtok.mark()
+        t_kill = time.monotonic()
+        console1.kill()
+        console1.wait()
+        time.sleep(1.0)
+        with withtok.cv:
+            tel = [(m['rx'], m['qd_degs']) for _, m in withtok.msgs[mark:] if m['type'] == 'tel']
+        rest = next((rx for i, (rx, qd) in enumerate(tel) if rx > t_kill and
+                     all(all(abs(x) < 0.05 for x in q) for _, q in tel[i:])), None)
+        dt = rest - t_kill if rest else None
+        c.check('the console killed while jogging: the arm at rest within 0.3 s (cmd_timeout 0.1 s + ramp)',
+                moving > 1.0 and dt is not None and dt < 0.3,
+                'qd1 %.2f deg/s before; at rest after %s s' % (moving, '%.3f' % dt if dt is not None else 'never'))
         withtok.close()
+        watch.close()
     except Exception as e:   # a failure of the harness is a failed check, not a crash
         c.check('the test ran to its end', False, repr(e))
     finally:

@@ -159,7 +159,7 @@
     switch (m.type) {
       case 'hello':
         M.client = m.client; M.readonly = m.readonly; M.config = m.config;
-        $('target').textContent = (m.config.target || '?') + ' (' + (1 / m.config.period_s).toFixed(0) + ' Hz)';
+        $('target').textContent = m.config.target || '?';
         $('mdl').textContent = (m.config.mdl || []).join(' ');
         build(m.config);
         break;
