@@ -55,6 +55,13 @@ DEB_PACKAGES=(
   mtools              # make image: the EFI system partition without mounting
   dosfstools          # make image: mkfs.vfat
   ovmf                # make image-test: UEFI firmware for QEMU
+  libcivetweb-dev     # modicas-console: the HTTP + WebSocket server (docs/console.md)
+  libjs-three         # the console's 3D view (three.js, served from the build)
+  libjs-chart.js      # the console's plots (Chart.js)
+  chromium            # make console-test: a real browser, headless
+  chromium-driver     # ... driven by selenium
+  python3-selenium    # the console's browser tests (tests/console/)
+  python3-websocket   # the console's test and benchmark clients
 )
 
 # PyPI: NAME or NAME==VERSION (a pinned one is reinstalled if another version
