@@ -1,4 +1,5 @@
 // gui_handler.cpp - see gui_handler.hpp.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -269,6 +270,11 @@ static void handler_main(console *c)
   double prev_p[3] = {0, 0, 0}, prev_t = -1, speed = 0;
   for (;;) {
     {
+      // Asleep until the next frame is due (or the next status), then
+      // awake for the first packet that comes after it: a few wake-ups per
+      // frame, not one per target cycle, and the frame is fresh.
+      double due = std::min(last_tel + period * 0.98, last_status + 0.1) - modicas_now() - 0.002;
+      if (due > 0) std::this_thread::sleep_for(std::chrono::duration<double>(std::min(due, 0.1)));
       std::unique_lock<std::mutex> lk(d->tel_mu);
       d->tel_cv.wait_for(lk, std::chrono::milliseconds(20), [&] { return d->tel_gen != seen; });
       seen = d->tel_gen;

@@ -233,6 +233,37 @@ def main():
         c.check('GUI handler blanks only: the command still goes (the target decides)', r and r['status'] == 'done',
                 str(r))
 
+        # waited tasks: a newer motion supersedes the older (its own participant each)
+        until(lambda: watch.latest('status')['substate'] == 'HOLD', 10)
+        m3 = watch.mark()
+        watch.send({'type': 'cmd', 'id': 1, 'line': 'PTP 40 0 0 0 0 0', 'wait': True})
+        time.sleep(0.4)
+        watch.send({'type': 'cmd', 'id': 2, 'line': 'PTP 0 30 90 0 60 0', 'wait': True})
+        fin = lambda i: (lambda m: m['type'] == 'reply' and m['id'] == i and m['status'] != 'accepted')
+        r1 = watch.wait(fin(1), 20, m3)
+        r2 = watch.wait(fin(2), 30, m3)
+        acc1 = watch.wait(lambda m: m['type'] == 'reply' and m['id'] == 1 and m['status'] == 'accepted', 1, m3)
+        c.check('a waited PTP superseded by a newer one: accepted, then failed with SUPERSEDED (16); the newer done',
+                acc1 is not None and r1 and r1['status'] == 'failed' and r1['code'] == 16 and r2 and
+                r2['status'] == 'done', '%s / %s' % (r1, r2))
+        # jog in CVEL: the TCP moves along base z only
+        p0 = watch.latest('tel')['tcp_mm']
+        for _ in range(6):
+            watch.send({'type': 'jog', 'axis': 2, 'dir': 1, 'mode': 'cvel'})
+            time.sleep(0.1)
+        watch.send({'type': 'jog_stop'})
+        time.sleep(0.5)
+        p1 = watch.latest('tel')['tcp_mm']
+        dz, dxy = p1[2] - p0[2], max(abs(p1[0] - p0[0]), abs(p1[1] - p0[1]))
+        c.check('jog in CVEL along z moves the TCP up, not sideways', dz > 3.0 and dxy < 1.0,
+                'dz %.2f mm, dxy %.2f mm' % (dz, dxy))
+        # the planning software's switch
+        watch.send({'type': 'grant_external', 'on': True})
+        on = until(lambda: watch.latest('status')['external_granted'], 2)
+        watch.send({'type': 'grant_external', 'on': False})
+        off = until(lambda: not watch.latest('status')['external_granted'], 2)
+        c.check('grant_external switches external control on and off (status)', bool(on) and bool(off))
+
         # the page of the second browser: no JavaScript errors anywhere
         d2.save_screenshot(os.path.join(out, '04-end.png'))
         errs = js_errors(d2, www)
@@ -258,6 +289,9 @@ def main():
                 bool(token) and h and h['readonly'] and refused is not None and h2 and not h2['readonly'],
                 url2.split('?')[0])
         anon.close()
+        r = withtok.cmd('GET joints')
+        c.check('a command from a browser that does not hold control is refused (error)',
+                r is not None and r['status'] == 'error' and 'control' in r['reason'], str(r))
 
         # the console dies while jogging: the target's set-point timeout (0.1 s) stops the arm
         for _ in range(5):
