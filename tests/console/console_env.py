@@ -1,9 +1,11 @@
 """console_env.py - starts modicasd (MuJoCo plant, simulated clock paced to
 real time) and modicas-console on a DDS domain and a partition of their own,
 loopback only (config/cyclonedds-loopback.xml), for the console's tests and
-benchmark. modicasd gets --host-lease 2 (default 0.5): on the shared 2-core
-machine a starting chromium can starve a participant's liveliness for longer
-than 0.5 s (HOST_LOST seen at load 19); the lease is not what is tested here; a WebSocket client (python3-websocket) that records what comes."""
+benchmark. modicasd gets --host-lease 5 (default 0.5), which is also how long
+its comm process may fall silent: on the shared 2-core machine at load 20-30 a
+starting chromium starved a participant's liveliness past 0.5 s (HOST_LOST)
+and the comm process past 2 s (COMM_LOST);
+the lease is not what is tested here; a WebSocket client (python3-websocket) that records what comes."""
 import json
 import os
 import subprocess
@@ -16,7 +18,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 
 
 class Stack:
-    def __init__(self, build, domain, tag, clock='sim', console_args=(), logdir=None, host_lease=2.0):
+    def __init__(self, build, domain, tag, clock='sim', console_args=(), logdir=None, host_lease=5.0):
         self.build = os.path.abspath(build)
         self.domain = domain
         self.partition = '%s-%d' % (tag, os.getpid())

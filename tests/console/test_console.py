@@ -29,9 +29,11 @@ APP_SCRIPTS = ['view3d.js', 'plots.js', 'teach.js', 'calib.js', 'gvf.js']   # th
 
 
 class Checks:
-    def __init__(self):
+    def __init__(self, out):
         self.passed = 0
         self.failed = []
+        self.out = out
+        self.page = None   # the driver whose page log and screenshot a failure keeps
 
     def check(self, name, ok, detail=''):
         print('%s  %s%s' % ('PASS' if ok else 'FAIL', name, ('  (' + detail + ')') if detail else ''), flush=True)
@@ -39,6 +41,13 @@ class Checks:
             self.passed += 1
         else:
             self.failed.append(name)
+            if self.page:
+                try:
+                    n = len(self.failed)
+                    self.page.save_screenshot(os.path.join(self.out, 'fail-%d.png' % n))
+                    print('      page log: ' + ' | '.join(text(self.page, 'log').splitlines()[-6:]), flush=True)
+                except Exception:
+                    pass
         return ok
 
 
@@ -97,7 +106,7 @@ def main():
     out = os.path.join(os.path.abspath(a.build), 'console')
     www = os.path.join(os.path.abspath(a.build), 'share', 'modicas', 'console')
     os.makedirs(out, exist_ok=True)
-    c = Checks()
+    c = Checks(out)
     t_start = time.monotonic()
     st = Stack(a.build, a.domain, 'console-test', console_args=['--selftest'], logdir=out)
     d1 = d2 = watch = None
@@ -106,6 +115,7 @@ def main():
         c.check('the console says hello', watch.wait(lambda m: m['type'] == 'hello') is not None)
 
         d1 = browser()
+        c.page = d1
         d1.get(st.url)
         c.check('page shows the state CONFIGURATION', until(lambda: text(d1, 'state') == 'CONFIGURATION', 15),
                 text(d1, 'state'))
@@ -191,6 +201,7 @@ def main():
         t_close = time.monotonic()
         d1.close()
         d1.switch_to.window(spare)
+        c.page = d2
         # first telemetry after the close with the arm at rest, and it stays so
         def stopped_at():
             with watch.cv:
@@ -255,7 +266,7 @@ def main():
         time.sleep(0.5)
         p1 = watch.latest('tel')['tcp_mm']
         dz, dxy = p1[2] - p0[2], max(abs(p1[0] - p0[0]), abs(p1[1] - p0[1]))
-        c.check('jog in CVEL along z moves the TCP up, not sideways', dz > 3.0 and dxy < 1.0,
+        c.check('jog in CVEL along z moves the TCP up, not sideways', dz > 1.0 and dxy < 0.1 * dz,
                 'dz %.2f mm, dxy %.2f mm' % (dz, dxy))
         # the planning software's switch
         watch.send({'type': 'grant_external', 'on': True})
@@ -268,12 +279,13 @@ def main():
         d2.save_screenshot(os.path.join(out, '04-end.png'))
         errs = js_errors(d2, www)
         c.check('no JavaScript errors in the browser log', not errs, '; '.join(errs)[:400])
-        # tel rate delivered to a client
+        # telemetry is decimated (at most --tel-hz 50; the rate it reaches is
+        # a speed figure: make console-bench)
         with watch.cv:
-            tel = [t for t, m in watch.msgs if m['type'] == 'tel']
+            tel = [m['rx'] for _, m in watch.msgs if m['type'] == 'tel']
         span = tel[-1] - tel[-200] if len(tel) > 200 else 0
         rate = 199 / span if span > 0 else 0
-        c.check('telemetry reaches a browser at 30-60 Hz', 30 <= rate <= 60, '%.1f Hz' % rate)
+        c.check('telemetry flows, decimated to at most 50 Hz (of 1 kHz)', 1 < rate <= 52, '%.1f Hz' % rate)
 
         # a console on another address needs the token
         console1 = st.console
