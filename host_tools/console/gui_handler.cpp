@@ -14,15 +14,24 @@ namespace {
 struct bitname {
   uint32_t bit;
   const char *name;
+  const char *text;
 };
 const bitname kFaults[] = {
-#define MODICAS_FAULT_BIT(name, bit, text) {1u << (bit), #name},
+#define MODICAS_FAULT_BIT(name, bit, text) {1u << (bit), #name, text},
 #include "telemetry_bits.def"
 };
 const bitname kSafety[] = {
-#define MODICAS_SAFETY_BIT(name, bit, text) {1u << (bit), #name},
+#define MODICAS_SAFETY_BIT(name, bit, text) {1u << (bit), #name, text},
 #include "telemetry_bits.def"
 };
+
+template <size_t N>
+json texts_of(const bitname (&t)[N])
+{
+  json o = json::object();
+  for (const auto &b : t) o[b.name] = b.text;
+  return o;
+}
 
 template <size_t N>
 json names_of(uint32_t v, const bitname (&t)[N])
@@ -179,6 +188,10 @@ json gh_hello(console *c, const ws_client &w)
   if (c->dds.drm)
     for (int i = 0; i < modicas_mdl_count(c->dds.drm); i++) mdl.push_back(modicas_mdl_at(c->dds.drm, i)->tag);
   cfg["mdl"] = mdl;
+  cfg["host_id"] = c->dds.cmd ? modicas_host_id(c->dds.cmd) : 0;
+  cfg["identity"] = c->dds.cmd ? modicas_identity(c->dds.cmd) : "";
+  cfg["fault_text"] = texts_of(kFaults);     // what each name in status.faults means
+  cfg["safety_text"] = texts_of(kSafety);
   return json{{"type", "hello"}, {"client", w.id}, {"readonly", !w.authed}, {"config", cfg},
               {"panels", exec_panels(c)}};
 }

@@ -268,6 +268,17 @@ def main():
         dz, dxy = p1[2] - p0[2], max(abs(p1[0] - p0[0]), abs(p1[1] - p0[1]))
         c.check('jog in CVEL along z moves the TCP up, not sideways', dz > 1.0 and dxy < 0.1 * dz,
                 'dz %.2f mm, dxy %.2f mm' % (dz, dxy))
+        # one jog message and no more: the console stops the set points after 250 ms
+        m4 = watch.mark()
+        watch.send({'type': 'jog', 'axis': 1, 'dir': 1, 'mode': 'jvel'})
+        time.sleep(1.0)
+        with watch.cv:
+            tel = [(m['t'], m['qd_degs'][1]) for _, m in watch.msgs[m4:] if m['type'] == 'tel']
+        fast = [t for t, qd in tel if qd > 1.0]
+        span = fast[-1] - fast[0] if fast else 0   # target time: the console repeated the set point
+        c.check('one jog message alone: joint 2 moves for about 250 ms (repeated; the target alone '
+                'would stop after 0.1 s), then stops', 0.18 < span < 0.6 and all(abs(x) < 0.05 for _, x in tel[-5:]),
+                'moving %.3f s, last qd2 %.3f deg/s' % (span, tel[-1][1] if tel else 0))
         # the planning software's switch
         watch.send({'type': 'grant_external', 'on': True})
         on = until(lambda: watch.latest('status')['external_granted'], 2)

@@ -141,8 +141,9 @@
     $('brakes').innerHTML = s.brakes.map(function (on, i) {
       return '<span class="brake ' + (on ? 'on' : 'off') + '" title="joint ' + (i + 1) + (on ? ' braked' : ' released') + '">' + (i + 1) + '</span>';
     }).join('');
-    $('faults').textContent = s.faults.length ? s.faults.join(', ') : 'none';
-    $('safety').textContent = s.safety.length ? s.safety.join(', ') : 'none';
+    var ft = (M.config && M.config.fault_text) || {}, st = (M.config && M.config.safety_text) || {};
+    $('faults').textContent = s.faults.length ? s.faults.map(function (f) { return f + (ft[f] ? ': ' + ft[f] : ''); }).join('; ') : 'none';
+    $('safety').textContent = s.safety.length ? s.safety.map(function (f) { return f + (st[f] ? ': ' + st[f] : ''); }).join('; ') : 'none';
     var r = s.rates || {};
     $('rates').textContent = Object.keys(r).map(function (k) { return k + ' ' + r[k].toFixed(0) + ' Hz'; }).join(', ');
     $('lateness').textContent = s.lateness_us >= 0 ? s.lateness_us.toFixed(0) + ' us (max ' + s.late_max_us.toFixed(0) + ' us)' : '-';
@@ -159,7 +160,8 @@
     switch (m.type) {
       case 'hello':
         M.client = m.client; M.readonly = m.readonly; M.config = m.config;
-        $('target').textContent = m.config.target || '?';
+        $('target').textContent = (m.config.target || '?') + '; this console is host ' +
+          ('00000000' + (m.config.host_id >>> 0).toString(16)).slice(-8) + (m.config.identity ? ' (' + m.config.identity + ')' : '');
         $('mdl').textContent = (m.config.mdl || []).join(' ');
         build(m.config);
         break;
