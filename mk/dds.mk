@@ -56,7 +56,7 @@ MODLIB_SRC := $(wildcard host_tools/lib/*.c)
 MODLIB_OBJ := $(MODLIB_SRC:%.c=$(OBJ)/%.o)
 MODLIB     := $(BUILD)/lib/libmodicas.a
 MODLIB_SOVERSION := 0
-MODLIB_VERSION   := 0.1.0
+MODLIB_VERSION   := 0.2.0
 MODLIB_SO        := $(BUILD)/lib/libmodicas.so.$(MODLIB_VERSION)
 MODLIB_SONAME    := libmodicas.so.$(MODLIB_SOVERSION)
 HOSTINC          := $(BUILD)/hostinc

@@ -102,11 +102,14 @@ static void worker_main(console *c, int idx)
     if (proto_text_command(it.rq.line, &pc, err, sizeof err) != 0) {
       reply(it, CEV_ERROR, 0, err, "");
     } else {
-      rc = modicas_send_command(c->dds.task[idx], &pc, MODICAS_WAIT, timeout_for(pc, 1), &res, err,
-                                sizeof err);
-      if (rc == MODICAS_OK || rc == MODICAS_E_TASK ||
-          (rc == MODICAS_E_TIMEOUT && res.done.kind == PROTO_ACK_CMD_DONE))
-        reply(it, CEV_ACCEPTED, 0, "", "");
+      // "accepted" as soon as the target took it (CMD-DONE), then the final
+      // reply when TSK-DONE comes
+      rc = modicas_send_command_cb(
+          c->dds.task[idx], &pc, MODICAS_WAIT, timeout_for(pc, 1),
+          [](void *user, const modicas_result *) {
+            reply(*static_cast<const cev_item *>(user), CEV_ACCEPTED, 0, "", "");
+          },
+          &it, &res, err, sizeof err);
       finish(it, rc, res, err);
     }
     lk.lock();

@@ -5,10 +5,8 @@
 // sends immediate commands on the DDS client's `cmd` participant and replies
 // DONE/FAILED; a request with wait goes to one of DDS_TASK_CLIENTS waiter
 // threads (its own participant) that send it with MODICAS_WAIT and reply
-// ACCEPTED (the target took it) then DONE or FAILED when TSK-DONE comes.
-// libmodicas reports CMD-DONE and TSK-DONE of a waited command together when
-// the call returns, so ACCEPTED comes just before the final reply; progress
-// meanwhile is in the telemetry (substate).
+// ACCEPTED as soon as the target took it (CMD-DONE, through
+// modicas_send_command_cb), then DONE or FAILED when TSK-DONE comes.
 //
 // Every request gets exactly one final reply (DONE, FAILED or ERROR).
 #pragma once

@@ -551,8 +551,9 @@ static int wait_ack(modicas_client *m, uint32_t seq, unsigned kinds, double t_en
     }
 }
 
-int modicas_send_packet(modicas_client *m, const uint8_t *pkt, size_t len, uint8_t flags,
-                        double timeout_s, modicas_result *res, char *err, size_t errlen)
+static int send_packet(modicas_client *m, const uint8_t *pkt, size_t len, uint8_t flags,
+                       double timeout_s, modicas_accepted_cb on_accepted, void *user,
+                       modicas_result *res, char *err, size_t errlen)
 {
     modicas_result dummy;
     if (!res)
@@ -597,6 +598,8 @@ int modicas_send_packet(modicas_client *m, const uint8_t *pkt, size_t len, uint8
             return MODICAS_E_TIMEOUT;
         }
     }
+    if (on_accepted)
+        on_accepted(user, res);
     if (flags & PROTO_FLAG_WAIT) {
         if (!wait_ack(m, s.seq, 1u << PROTO_ACK_TSK_DONE, t_end, &res->task)) {
             set_err(err, errlen, "%s: no TSK-DONE within %.1f s", tag, t_end - t0);
@@ -612,9 +615,15 @@ int modicas_send_packet(modicas_client *m, const uint8_t *pkt, size_t len, uint8
     return MODICAS_OK;
 }
 
-int modicas_send_named(modicas_client *m, const char *tag, const proto_named *vals, int nvals,
-                       unsigned flags, double timeout_s, modicas_result *res, char *err,
-                       size_t errlen)
+int modicas_send_packet(modicas_client *m, const uint8_t *pkt, size_t len, uint8_t flags,
+                        double timeout_s, modicas_result *res, char *err, size_t errlen)
+{
+    return send_packet(m, pkt, len, flags, timeout_s, NULL, NULL, res, err, errlen);
+}
+
+static int send_named(modicas_client *m, const char *tag, const proto_named *vals, int nvals,
+                      unsigned flags, double timeout_s, modicas_accepted_cb on_accepted, void *user,
+                      modicas_result *res, char *err, size_t errlen)
 {
     if (!m || !tag) {
         set_err(err, errlen, "no client or tag");
@@ -633,12 +642,20 @@ int modicas_send_named(modicas_client *m, const char *tag, const proto_named *va
         set_err(err, errlen, "%s: %s (the target's type: \"%s\")", tag, why, e->typedef_text);
         return MODICAS_E_MDL;
     }
-    return modicas_send_packet(m, buf, (size_t)len, (uint8_t)(flags & MODICAS_WAIT), timeout_s, res,
-                               err, errlen);
+    return send_packet(m, buf, (size_t)len, (uint8_t)(flags & MODICAS_WAIT), timeout_s, on_accepted,
+                       user, res, err, errlen);
 }
 
-int modicas_send_command(modicas_client *m, const proto_command *c, unsigned flags, double timeout_s,
-                         modicas_result *res, char *err, size_t errlen)
+int modicas_send_named(modicas_client *m, const char *tag, const proto_named *vals, int nvals,
+                       unsigned flags, double timeout_s, modicas_result *res, char *err,
+                       size_t errlen)
+{
+    return send_named(m, tag, vals, nvals, flags, timeout_s, NULL, NULL, res, err, errlen);
+}
+
+int modicas_send_command_cb(modicas_client *m, const proto_command *c, unsigned flags,
+                            double timeout_s, modicas_accepted_cb on_accepted, void *user,
+                            modicas_result *res, char *err, size_t errlen)
 {
     proto_named vals[PROTO_MAX_FIELDS];
     double storage[PROTO_MAX_SLOTS];
@@ -648,7 +665,13 @@ int modicas_send_command(modicas_client *m, const proto_command *c, unsigned fla
         set_err(err, errlen, "command %s has no instance in this host's table", proto_cmd_name(c->kind));
         return MODICAS_E_USAGE;
     }
-    return modicas_send_named(m, pe->tag, vals, n, flags, timeout_s, res, err, errlen);
+    return send_named(m, pe->tag, vals, n, flags, timeout_s, on_accepted, user, res, err, errlen);
+}
+
+int modicas_send_command(modicas_client *m, const proto_command *c, unsigned flags, double timeout_s,
+                         modicas_result *res, char *err, size_t errlen)
+{
+    return modicas_send_command_cb(m, c, flags, timeout_s, NULL, NULL, res, err, errlen);
 }
 
 const double *modicas_reply_get(const modicas_result *res, const char *name, int *n)

@@ -135,6 +135,14 @@ int modicas_send_named(modicas_client *m, const char *tag, const proto_named *va
  * the compiled table's names, encoded by the received MDL. */
 int modicas_send_command(modicas_client *m, const proto_command *c, unsigned flags, double timeout_s,
                          modicas_result *res, char *err, size_t errlen);
+/* The same, and with MODICAS_WAIT: on_accepted(user, res) from the calling
+ * thread as soon as CMD-DONE (INIT: INIT-DONE) came, before the wait for
+ * TSK-DONE (res->done filled), e.g. to report "accepted" early. Not called
+ * when the command was refused or timed out. (0.2) */
+typedef void (*modicas_accepted_cb)(void *user, const modicas_result *res);
+int modicas_send_command_cb(modicas_client *m, const proto_command *c, unsigned flags,
+                            double timeout_s, modicas_accepted_cb on_accepted, void *user,
+                            modicas_result *res, char *err, size_t errlen);
 /* Raw bytes (tests of the target's decoder). */
 int modicas_send_packet(modicas_client *m, const uint8_t *pkt, size_t len, uint8_t flags,
                         double timeout_s, modicas_result *res, char *err, size_t errlen);

@@ -172,13 +172,17 @@ def main():
             return t['q_deg'][0], t['qd_degs'][0]
         q_before = q1()[0]
         btn = tid(d1, 'jog-j1-plus')
+        mj = watch.mark()
         ActionChains(d1).click_and_hold(btn).perform()
         time.sleep(1.0)
         moving = q1()
         ActionChains(d1).release(btn).perform()
-        t_rel = time.monotonic()
-        c.check('jog j1+ held 1 s moves joint 1', moving[0] - q_before > 1.0 and moving[1] > 1.0,
-                'q1 %.2f -> %.2f deg, qd1 %.2f deg/s' % (q_before, moving[0], moving[1]))
+        with watch.cv:
+            qd_max = max([m['qd_degs'][0] for _, m in watch.msgs[mj:] if m['type'] == 'tel'] or [0])
+        # the jog speed (hello: jog_degs) reached; how far it got in 1 s of wall
+        # time depends on the machine's load (the simulated clock falls behind)
+        c.check('jog j1+ held 1 s moves joint 1 at the jog speed', moving[0] - q_before > 0.2 and
+                abs(qd_max - 5.0) < 0.5, 'q1 %.2f -> %.2f deg, qd1 up to %.2f deg/s' % (q_before, moving[0], qd_max))
         time.sleep(0.6)
         a_ = q1()
         time.sleep(0.3)
@@ -248,15 +252,16 @@ def main():
         until(lambda: watch.latest('status')['substate'] == 'HOLD', 10)
         m3 = watch.mark()
         watch.send({'type': 'cmd', 'id': 1, 'line': 'PTP 40 0 0 0 0 0', 'wait': True})
-        time.sleep(0.4)
+        acc1 = watch.wait(lambda m: m['type'] == 'reply' and m['id'] == 1, 5, m3)
+        early = acc1 is not None and acc1['status'] == 'accepted'   # while the PTP (about 2 s) runs
+        time.sleep(0.3)
         watch.send({'type': 'cmd', 'id': 2, 'line': 'PTP 0 30 90 0 60 0', 'wait': True})
         fin = lambda i: (lambda m: m['type'] == 'reply' and m['id'] == i and m['status'] != 'accepted')
         r1 = watch.wait(fin(1), 20, m3)
         r2 = watch.wait(fin(2), 30, m3)
-        acc1 = watch.wait(lambda m: m['type'] == 'reply' and m['id'] == 1 and m['status'] == 'accepted', 1, m3)
-        c.check('a waited PTP superseded by a newer one: accepted, then failed with SUPERSEDED (16); the newer done',
-                acc1 is not None and r1 and r1['status'] == 'failed' and r1['code'] == 16 and r2 and
-                r2['status'] == 'done', '%s / %s' % (r1, r2))
+        c.check('a waited PTP: accepted while it runs; superseded by a newer one: failed with SUPERSEDED (16); '
+                'the newer done', early and r1 and r1['status'] == 'failed' and r1['code'] == 16 and r2 and
+                r2['status'] == 'done', '%s / %s / %s' % (acc1, r1, r2))
         # jog in CVEL: the TCP moves along base z only
         p0 = watch.latest('tel')['tcp_mm']
         for _ in range(6):
