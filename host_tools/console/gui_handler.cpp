@@ -216,7 +216,8 @@ static json status_json(console *c, const modicas_tel *rob, bool have)
     s["faults"] = names_of(f, kFaults);
     s["safety"] = names_of(sa ? (uint32_t)*sa : 0, kSafety);
     s["lease_ok"] = fresh && !(f & ((1u << 8) | (1u << 10)));
-    s["tick"] = rob->v.v[0];
+    const double *tk = field(*rob, "tick", 1);
+    s["tick"] = tk ? *tk : 0.0;
   } else {
     s["state"] = "?";
     s["substate"] = "?";
@@ -326,7 +327,8 @@ static void handler_main(console *c)
       g->rate_rob = (n1[0] - n0[0]) / (now - last_rate);
       g->rate_fts = (n1[1] - n0[1]) / (now - last_rate);
       if (have) {
-        double tk = rob.v.v[0];
+        const double *tkp = field(rob, "tick", 1);
+        double tk = tkp ? *tkp : 0.0;
         if (tick0 >= 0 && rob.host_time > tick0_t) g->rate_cycle = (tk - tick0) / (rob.host_time - tick0_t);
         tick0 = tk;
         tick0_t = rob.host_time;

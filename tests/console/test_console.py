@@ -106,6 +106,9 @@ def main():
     out = os.path.join(os.path.abspath(a.build), 'console')
     www = os.path.join(os.path.abspath(a.build), 'share', 'modicas', 'console')
     os.makedirs(out, exist_ok=True)
+    for f in os.listdir(out):
+        if f.endswith('.png'):
+            os.remove(os.path.join(out, f))
     c = Checks(out)
     t_start = time.monotonic()
     st = Stack(a.build, a.domain, 'console-test', console_args=['--selftest'], logdir=out)
