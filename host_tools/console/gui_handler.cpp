@@ -234,6 +234,12 @@ static json status_json(console *c, const modicas_tel *rob, bool have)
   }
   s["link"] = {{"dds", fresh}, {"lease_ok", have && s.value("lease_ok", false)}};
   s.erase("lease_ok");
+  {
+    std::lock_guard<std::mutex> l(c->jog.mu);
+    s["jog"] = {{"active", c->jog.active}, {"client", c->jog.client}, {"axis", c->jog.axis},
+                {"dir", c->jog.dir}, {"mode", c->jog.cartesian ? "cvel" : "jvel"},
+                {"sent", c->jog.sent}, {"stops", c->jog.stops}};
+  }
   s["holder"] = holder_json(c);
   s["external_granted"] = cev_external_granted(c) != 0;
   s["browsers"] = gui_count(c);

@@ -156,6 +156,16 @@ def main():
         ok = until(reached, 30)
         c.check('PTP from the widget: the joints shown within 0.1 deg of the target', bool(ok), str(joints(d1)))
         d1.save_screenshot(os.path.join(out, '02-ptp.png'))
+        tid(d1, 'get-go').click()   # GET joints (the select's first entry)
+        def got():
+            try:
+                v = [float(x) for x in text(d1, 'get-out').split()]
+            except ValueError:
+                return None
+            return v if len(v) == 6 else None
+        v = until(got, 10)
+        c.check('GET joints from the widget: six angles in deg, the PTP target within 0.1 deg',
+                bool(v) and max(abs(x - y) for x, y in zip(v, target)) < 0.1, str(v))
 
         # second browser: read-only
         d2 = browser()
@@ -276,17 +286,23 @@ def main():
         dz, dxy = p1[2] - p0[2], max(abs(p1[0] - p0[0]), abs(p1[1] - p0[1]))
         c.check('jog in CVEL along z moves the TCP up, not sideways', dz > 1.0 and dxy < 0.1 * dz,
                 'dz %.2f mm, dxy %.2f mm' % (dz, dxy))
-        # one jog message and no more: the console stops the set points after 250 ms
+        # one jog message and no more: the console repeats the set point for
+        # 250 ms (status.jog, the console's own view), then stops the arm
+        st0 = watch.latest('status')['jog']
         m4 = watch.mark()
+        t_jog = time.monotonic()
         watch.send({'type': 'jog', 'axis': 1, 'dir': 1, 'mode': 'jvel'})
         time.sleep(1.0)
         with watch.cv:
-            tel = [(m['t'], m['qd_degs'][1]) for _, m in watch.msgs[m4:] if m['type'] == 'tel']
-        fast = [t for t, qd in tel if qd > 1.0]
-        span = fast[-1] - fast[0] if fast else 0   # target time: the console repeated the set point
-        c.check('one jog message alone: joint 2 moves for about 250 ms (repeated; the target alone '
-                'would stop after 0.1 s), then stops', 0.18 < span < 0.6 and all(abs(x) < 0.05 for _, x in tel[-5:]),
-                'moving %.3f s, last qd2 %.3f deg/s' % (span, tel[-1][1] if tel else 0))
+            tel = [m['qd_degs'][1] for _, m in watch.msgs[m4:] if m['type'] == 'tel']
+            act = [t - t_jog for t, m in watch.msgs[m4:] if m['type'] == 'status' and m['jog']['active']]
+        st1 = watch.latest('status')['jog']
+        repeats = st1['sent'] - st0['sent']
+        c.check('one jog message alone: repeated for about 250 ms, then a stop; joint 2 moved and is at rest',
+                2 <= repeats <= 8 and st1['stops'] == st0['stops'] + 1 and not st1['active'] and act and
+                max(act) < 0.5 and tel and max(tel) > 1.0 and all(abs(x) < 0.05 for x in tel[-5:]),
+                '%d repeats, active until %.2f s, max qd2 %.2f deg/s' % (repeats, max(act) if act else -1,
+                                                                        max(tel) if tel else 0))
         # the planning software's switch
         watch.send({'type': 'grant_external', 'on': True})
         on = until(lambda: watch.latest('status')['external_granted'], 2)

@@ -121,6 +121,8 @@
     ['pointerup', 'pointerleave', 'pointercancel'].forEach(function (e) { b.addEventListener(e, jog_end); });
   }
   window.addEventListener('blur', jog_end);
+  window.addEventListener('pagehide', jog_end);       // the tab closes: jog_stop before the socket goes
+  window.addEventListener('beforeunload', jog_end);
   document.addEventListener('visibilitychange', function () { if (document.hidden) jog_end(); });
 
   // ---- the GUI handler's enables ----
