@@ -85,6 +85,24 @@ def joints(d):
         return None
 
 
+def rest_after(client, mark, t_wall):
+    """How long after the wall-clock moment t_wall the arm came to rest for good
+    (every |qd| < 0.05 deg/s from then on), (arm time, wall time) in s. The
+    arm's time is the target's executive time (the plant's clock: --clock sim
+    runs at most at real time, and slower when the machine is loaded, as the
+    arm's own motion then is); the moment is the last packet that came before
+    t_wall (conservative by up to one frame)."""
+    with client.cv:
+        tel = [(m['rx'], m['t'], m['qd_degs']) for _, m in client.msgs[mark:] if m['type'] == 'tel']
+        before = [m['t'] for _, m in client.msgs if m['type'] == 'tel' and m['rx'] <= t_wall]
+    if not before:
+        return None, None
+    for i, (rx, t, qd) in enumerate(tel):
+        if rx > t_wall and len(tel) - i > 5 and all(all(abs(x) < 0.05 for x in q) for _, _, q in tel[i:]):
+            return t - before[-1], rx - t_wall
+    return None, None
+
+
 def js_errors(d, www):
     bad = []
     for e in d.get_log('browser'):
@@ -219,20 +237,16 @@ def main():
         d1.close()
         d1.switch_to.window(spare)
         c.page = d2
-        # first telemetry after the close with the arm at rest, and it stays so
-        def stopped_at():
-            with watch.cv:
-                tel = [(m['rx'], m['qd_degs']) for _, m in watch.msgs[mark:] if m['type'] == 'tel']
-            for i, (rx, qd) in enumerate(tel):
-                if rx > t_close and all(abs(x) < 0.05 for x in qd) and len(tel) - i > 5 and \
-                        all(all(abs(x) < 0.05 for x in q) for _, q in tel[i:]):
-                    return rx
-            return None
+        # the arm at rest after the close, in its own time (and the wall time)
         time.sleep(1.0)
-        t_stop = stopped_at()
-        dt = (t_stop - t_close) if t_stop else None
-        c.check('closing the page while jogging stops the arm within 0.2 s', bool(ok) and dt is not None and dt < 0.2,
-                'jogging %s; at rest %s s after the close' % (bool(ok), '%.3f' % dt if dt is not None else 'never'))
+        dt, dw = rest_after(watch, mark, t_close)
+        with watch.cv:   # when the console saw it (status at 10 Hz): where the time went
+            seen = next((t - t_close for t, m in watch.msgs[mark:] if m['type'] == 'status' and
+                         not m['jog']['active']), -1)
+        c.check('closing the page while jogging stops the arm within 0.2 s (of the arm\'s time)',
+                bool(ok) and dt is not None and dt < 0.2,
+                'jogging %s; at rest %s s after the close (wall %s s); the console had stopped the jog by %.2f s' %
+                (bool(ok), '%.3f' % dt if dt is not None else 'never', '%.3f' % dw if dw is not None else '-', seen))
         c.check('the browser that went released control',
                 until(lambda: (watch.latest('status') or {}).get('holder', 1) is None, 3) is not None)
 
@@ -350,14 +364,11 @@ def main():
         console1.kill()
         console1.wait()
         time.sleep(1.0)
-        with withtok.cv:
-            tel = [(m['rx'], m['qd_degs']) for _, m in withtok.msgs[mark:] if m['type'] == 'tel']
-        rest = next((rx for i, (rx, qd) in enumerate(tel) if rx > t_kill and
-                     all(all(abs(x) < 0.05 for x in q) for _, q in tel[i:])), None)
-        dt = rest - t_kill if rest else None
-        c.check('the console killed while jogging: the arm at rest within 0.3 s (cmd_timeout 0.1 s + ramp)',
+        dt, dw = rest_after(withtok, mark, t_kill)
+        c.check('the console killed while jogging: the arm at rest within 0.3 s (of its time: cmd_timeout 0.1 s + ramp)',
                 moving > 1.0 and dt is not None and dt < 0.3,
-                'qd1 %.2f deg/s before; at rest after %s s' % (moving, '%.3f' % dt if dt is not None else 'never'))
+                'qd1 %.2f deg/s before; at rest after %s s (wall %s s)' %
+                (moving, '%.3f' % dt if dt is not None else 'never', '%.3f' % dw if dw is not None else '-'))
         withtok.close()
         watch.close()
     except Exception as e:   # a failure of the harness is a failed check, not a crash
