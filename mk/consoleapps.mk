@@ -1,0 +1,29 @@
+# mk/consoleapps.mk - the console's Application and Visualization parts
+# (issue 10 section 2): the arm's geometry for the 3D view, the execution
+# modules' logic (teach, GVF preview) and their tests. docs/console.md.
+#
+#   build/share/modicas/console/model.json   the arm from the MJCF (scripts/mjcf2json.py),
+#                                            served by modicas-console at /model.json
+#   make console-model-test   model.json against MuJoCo's own forward kinematics
+#                             (build/bin/mjcf_fk, libmujoco: 1e-9 m, 12 poses)
+#   make consoleapps-test     the modules' unit tests (build/bin/consoleapps_tests)
+
+CONSOLE_SHARE := $(BUILD)/share/modicas/console
+CONSOLE_MODEL := $(CONSOLE_SHARE)/model.json
+
+$(CONSOLE_MODEL): sim_hal/models/pa10_6c.xml scripts/mjcf2json.py
+	@mkdir -p $(@D)
+	python3 scripts/mjcf2json.py $< $@
+
+$(BIN)/mjcf_fk: tests/console/mjcf_fk.c
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -o $@ $< $(MUJOCO_LIBS) -lm
+
+PROGRAMS   += $(CONSOLE_MODEL)
+TEST_BINS  += $(CONSOLE_MODEL) $(BIN)/mjcf_fk
+TEST_STEPS += console-model-test
+
+.PHONY: console-model-test
+console-model-test: $(CONSOLE_MODEL) $(BIN)/mjcf_fk
+	@echo "== console: model.json against MuJoCo's forward kinematics =="
+	python3 tests/console/check_model.py sim_hal/models/pa10_6c.xml $(CONSOLE_MODEL) $(BIN)/mjcf_fk
