@@ -27,3 +27,31 @@ TEST_STEPS += console-model-test
 console-model-test: $(CONSOLE_MODEL) $(BIN)/mjcf_fk
 	@echo "== console: model.json against MuJoCo's forward kinematics =="
 	python3 tests/console/check_model.py sim_hal/models/pa10_6c.xml $(CONSOLE_MODEL) $(BIN)/mjcf_fk
+
+# ---- the execution modules' logic and its unit tests ---------------------------
+# teach.c and gvf_preview.c are host code (HOST_CPPFLAGS: proto, host_tools/lib);
+# modicas-console links the same objects (CONSOLEAPPS_OBJ).
+CONSOLEAPPS_SRC  := host_tools/console/teach.c host_tools/console/gvf_preview.c
+CONSOLEAPPS_OBJ  := $(CONSOLEAPPS_SRC:%.c=$(OBJ)/%.o)
+CONSOLEAPPS_LIBS := -ljansson
+CONSOLEAPPS_TOBJ := $(OBJ)/tests/console/test_apps.o
+
+# (deferred `=`: this fragment is read before mk/dds.mk defines HOST_CPPFLAGS)
+$(CONSOLEAPPS_OBJ): CPPFLAGS = $(HOST_CPPFLAGS)
+$(CONSOLEAPPS_TOBJ): CPPFLAGS = $(HOST_CPPFLAGS) -Ihost_tools/console
+
+$(OBJ)/tests/console/%.o: tests/console/%.cpp
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS) $(CPPFLAGS) -c $< -o $@
+
+$(BIN)/consoleapps_tests: $(CONSOLEAPPS_TOBJ) $(CONSOLEAPPS_OBJ) $(PROTO_LIB)
+	@mkdir -p $(@D)
+	$(CXX) $(CXXFLAGS) -o $@ $^ $(CONSOLEAPPS_LIBS) -lm $(GTEST_LIBS)
+
+TEST_BINS  += $(BIN)/consoleapps_tests
+TEST_STEPS += consoleapps-test
+
+.PHONY: consoleapps-test
+consoleapps-test: $(BIN)/consoleapps_tests
+	@echo "== console: the execution modules' logic (teach, GVF preview) =="
+	$(BIN)/consoleapps_tests --gtest_brief=1
