@@ -32,6 +32,16 @@ int teach_name_ok(const char *name)
     return 1;
 }
 
+void teach_quat_to_rpy(const double q[4], double rpy[3])
+{
+    const double w = q[0], x = q[1], y = q[2], z = q[3];
+    const double r00 = 1 - 2 * (y * y + z * z), r10 = 2 * (x * y + w * z);
+    const double r20 = 2 * (x * z - w * y), r21 = 2 * (y * z + w * x), r22 = 1 - 2 * (x * x + y * y);
+    rpy[1] = atan2(-r20, sqrt(r00 * r00 + r10 * r10));
+    rpy[2] = atan2(r10, r00);
+    rpy[0] = atan2(r21, r22);
+}
+
 static int finite_n(const double *v, int n)
 {
     for (int i = 0; i < n; i++)

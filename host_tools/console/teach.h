@@ -71,6 +71,9 @@ int teach_move(teach_list *l, int from, int to);
 int teach_delete(teach_list *l, int i);
 int teach_rename(teach_list *l, int i, const char *name);
 int teach_name_ok(const char *name);
+/* The roll-pitch-yaw of a unit quaternion w x y z (the telemetry's tcp_q):
+ * R = Rz(yaw) Ry(pitch) Rx(roll), pitch in [-pi/2, pi/2]. */
+void teach_quat_to_rpy(const double q[4], double rpy[3]);
 
 /* The command for pose i: "PTP q1 .. q6" [deg] or "LIN x y z roll pitch yaw"
  * [mm, deg], full precision (%.17g). */

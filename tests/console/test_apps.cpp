@@ -20,6 +20,10 @@ extern "C" {
 }
 
 namespace {
+void rpy_matrix(double r, double p, double y, double R[9]);
+}
+
+namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
@@ -220,6 +224,34 @@ void rpy_matrix(double r, double p, double y, double R[9]) {
 const double kTcpP[3] = {0.5, 0.1, 0.4};
 const double kTcpR[9] = {0, -1, 0, 1, 0, 0, 0, 0, 1};  // Rz(90 deg)
 }  // namespace
+
+// rpy -> R (written out above) -> quaternion (Shepperd, here) -> teach's rpy.
+TEST(Teach, QuaternionToRollPitchYaw) {
+  const double cases[][3] = {{0, 0, 0}, {kPi - 1e-9, 0, -kPi / 2}, {0.3, -0.4, 2.5}, {-1.2, 1.2, -3.0},
+                             {0.1, 0.2, 0.3}};
+  for (const auto &c : cases) {
+    double R[9];
+    rpy_matrix(c[0], c[1], c[2], R);
+    double q[4];
+    const double t = R[0] + R[4] + R[8];
+    if (t > 0) {
+      double s = std::sqrt(t + 1) * 2;
+      q[0] = s / 4; q[1] = (R[7] - R[5]) / s; q[2] = (R[2] - R[6]) / s; q[3] = (R[3] - R[1]) / s;
+    } else if (R[0] > R[4] && R[0] > R[8]) {
+      double s = std::sqrt(1 + R[0] - R[4] - R[8]) * 2;
+      q[0] = (R[7] - R[5]) / s; q[1] = s / 4; q[2] = (R[1] + R[3]) / s; q[3] = (R[2] + R[6]) / s;
+    } else if (R[4] > R[8]) {
+      double s = std::sqrt(1 + R[4] - R[0] - R[8]) * 2;
+      q[0] = (R[2] - R[6]) / s; q[1] = (R[1] + R[3]) / s; q[2] = s / 4; q[3] = (R[5] + R[7]) / s;
+    } else {
+      double s = std::sqrt(1 + R[8] - R[0] - R[4]) * 2;
+      q[0] = (R[3] - R[1]) / s; q[1] = (R[2] + R[6]) / s; q[2] = (R[5] + R[7]) / s; q[3] = s / 4;
+    }
+    double rpy[3];
+    teach_quat_to_rpy(q, rpy);
+    for (int i = 0; i < 3; i++) EXPECT_NEAR(rpy[i], c[i], 1e-9) << c[0] << " " << c[1] << " " << c[2];
+  }
+}
 
 TEST(GvfPreview, ConeOfTheIssueAtItsPose) {
   gvf_preview g;
