@@ -211,6 +211,11 @@ int calibrate_tool(modicas_client *m, const CalibrateToolOptions &o, CalibrateTo
   double t_begin = NAN;
   int last_pose = -1;
   while (run.phase != TOOL_CALIB_DONE && run.phase != TOOL_CALIB_FAILED) {
+    if (o.cancelled && o.cancelled()) {
+      *err = "stopped";
+      modicas_drm_stop(m);
+      return MODICAS_E_TASK;
+    }
     if (modicas_now() - wall0 > o.timeout_s) {
       *err = "calibration did not finish within the timeout";
       modicas_drm_stop(m);
@@ -219,6 +224,7 @@ int calibrate_tool(modicas_client *m, const CalibrateToolOptions &o, CalibrateTo
     if (run.phase == TOOL_CALIB_MOVE) {
       const double *target = tool_calib_run_target(&run);
       if (o.verbose) std::fprintf(stderr, "modicas calibrate-tool: pose %d/%d\n", run.pose + 1, plan.n_poses);
+      if (o.progress) o.progress(run.pose, plan.n_poses);
       rc = send_text(m, pose_text(target, o.vmax_deg_s, o.amax_deg_s2) + " wait", true, o.timeout_s, nullptr, err);
       if (rc != MODICAS_OK) {
         modicas_drm_stop(m);
@@ -276,6 +282,7 @@ int calibrate_tool(modicas_client *m, const CalibrateToolOptions &o, CalibrateTo
     return MODICAS_E_TASK;
   }
   out->poses = plan.n_poses;
+  if (o.progress) o.progress(plan.n_poses, plan.n_poses);
   tool_calib_tool tool{};
   tool_calib_to_tool(&solved, &plan.ee_T_sensor, o.name.c_str(), &tool);
   char quality[512], text[2048];

@@ -26,6 +26,7 @@
 // with `err`; a calibration that cannot be solved is MODICAS_E_TASK.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -46,6 +47,14 @@ struct CalibrateToolOptions {
   double timeout_s = 600.0;      // the whole procedure, target time not counted
   bool verbose = false;          // progress on stderr
   std::string name = "tool";     // the tool record's name (1..kToolNameMax characters)
+  // Optional, for a caller that shows progress (modicas-console's calibration
+  // panel): called before each pose's move (pose 0-based, of n_poses) and
+  // once with pose == n_poses when the estimate is solved; in the caller's
+  // thread.
+  std::function<void(int pose, int n_poses)> progress;
+  // Optional: polled between moves and samples; true ends the procedure
+  // with MODICAS_E_TASK "stopped" (the move under way completes first).
+  std::function<bool()> cancelled;
 };
 
 struct CalibrateToolResult {
