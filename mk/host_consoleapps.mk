@@ -55,3 +55,14 @@ TEST_STEPS += consoleapps-test
 consoleapps-test: $(BIN)/consoleapps_tests
 	@echo "== console: the execution modules' logic (teach, GVF preview) =="
 	$(BIN)/consoleapps_tests --gtest_brief=1
+
+# ---- into modicas-console (mk/host_console.mk, read before this fragment) -------
+# app_*.cpp are in CONSOLE_SRC (host_tools/console/*.cpp); their C logic, the
+# calibrate-tool procedure and jansson are added to the console's link here.
+CONSOLEAPPS_LINK_OBJ := $(CONSOLEAPPS_OBJ) $(OBJ)/host_tools/modicas/calibrate_tool.o \
+                        $(OBJ)/host_tools/modicas/tool_calib.o
+ifdef CONSOLE_BIN
+CONSOLE_OBJ += $(CONSOLEAPPS_LINK_OBJ)
+$(CONSOLE_BIN): $(CONSOLEAPPS_LINK_OBJ) $(CONSOLE_MODEL)
+$(CONSOLE_BIN): HOST_LINK += -ljansson
+endif
