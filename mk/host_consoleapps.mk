@@ -66,3 +66,14 @@ CONSOLE_OBJ += $(CONSOLEAPPS_LINK_OBJ)
 $(CONSOLE_BIN): $(CONSOLEAPPS_LINK_OBJ) $(CONSOLE_MODEL)
 $(CONSOLE_BIN): HOST_LINK += -ljansson
 endif
+
+# ---- the browser test of the Application and Visualization sections ----------
+# tests/console/test_apps.py: headless chromium (selenium) against modicasd
+# on the MuJoCo plant (--clock sim --pace 1) and modicas-console, domain 183.
+ifdef CONSOLE_BIN
+TEST_STEPS += console-apps-test
+.PHONY: console-apps-test
+console-apps-test: $(CONSOLE_BIN) $(BIN)/modicasd $(HAL_MODULES) $(MODEL_FILES) $(CONSOLE_MODEL)
+	@echo "== console: teach, tool calibration, GVF planning, the 3D view in headless chromium =="
+	/usr/bin/python3 tests/console/test_apps.py --build $(BUILD)
+endif

@@ -370,7 +370,7 @@ def main():
         d.save_screenshot(os.path.join(out, 'page-gvf.png'))
 
         # ---- tool calibration: progress, the motion widgets blanked meanwhile ----
-        for k, v in (('calib-settle', '0.2'), ('calib-collect', '0.4'), ('calib-vmax', '30')):
+        for k, v in (('calib-settle', '0.1'), ('calib-collect', '0.3'), ('calib-vmax', '30')):
             tid(d, k).clear()
             tid(d, k).send_keys(v)
         d.execute_script("window.__cal = []; window.modicas.on('task', function (m) { if (m.panel === 'calib') window.__cal.push(m); });"

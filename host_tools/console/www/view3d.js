@@ -39,7 +39,7 @@
   scene.add(new T.AxesHelper(0.15));
 
   // ---- camera: spherical coordinates about a target ----
-  var view = { az: -0.65, el: 0.45, dist: 2.6, target: new T.Vector3(0.3, 0, 0.45) };
+  var view = { az: -0.65, el: 0.45, dist: 2.2, target: new T.Vector3(0.3, 0, 0.45) };
   var home = { az: view.az, el: view.el, dist: view.dist };
   function place_camera() {
     var c = Math.cos(view.el);
