@@ -56,6 +56,7 @@ DEB_PACKAGES=(
   dosfstools          # make image: mkfs.vfat
   ovmf                # make image-test: UEFI firmware for QEMU
   libcivetweb-dev     # modicas-console: the HTTP + WebSocket server (docs/console.md)
+  libjansson-dev      # modicas-console: the teach files and the GVF preview (teach.c, gvf_preview.c)
   libjs-three         # the console's 3D view (three.js, served from the build)
   libjs-chart.js      # the console's plots (Chart.js)
   chromium            # make console-test: a real browser, headless
