@@ -369,6 +369,45 @@ def main():
                   bool(until(lambda: 'not a number' in tid(d, 'gvf-text').text, 5)), tid(d, 'gvf-text').text)
         d.save_screenshot(os.path.join(out, 'page-gvf.png'))
 
+        # ---- GVF start and guiding: switches and deviation shown ----
+        def tcp_z():
+            try:
+                return float(d.find_element(By.ID, 'tcp').text.split('|')[0].split()[2])
+            except (ValueError, IndexError):
+                return None
+        spec.clear()
+        spec.send_keys('axis l=0,0,1 r=40')
+        until(lambda: tid(d, 'gvf-start').is_enabled(), 5)
+        click(d, 'gvf-start')
+        ok = until(lambda: tid(d, 'view3d').get_attribute('data-fixture') == 'active axis', 10)
+        res.check('GVF: started, drawn as active', bool(ok), str(tid(d, 'view3d').get_attribute('data-fixture')))
+        res.check('GVF: switches released before the hand', 'S1 -' in tid(d, 'gvf-switches').text,
+                  tid(d, 'gvf-switches').text)
+        z0 = tcp_z()
+        tid(d, 'set-line').clear()
+        tid(d, 'set-line').send_keys('hand wrench 0 0 8 0 0 0')
+        click(d, 'set-go')
+        ok = until(lambda: 'S1 pressed' in tid(d, 'gvf-switches').text, 5)
+        res.check('GVF: the enabling switch shown pressed while the (simulated) hand pushes', bool(ok),
+                  tid(d, 'gvf-switches').text)
+        moved = until(lambda: tcp_z() is not None and z0 is not None and tcp_z() > z0 + 5, 10)
+        res.check('GVF: guided along the axis (TCP z rose by more than 5 mm)', bool(moved), '%s -> %s' % (z0, tcp_z()))
+        dev = tid(d, 'gvf-deviation').text
+        try:
+            e_mm = float(dev.split()[0])
+        except (ValueError, IndexError):
+            e_mm = None
+        res.check('GVF: the deviation is shown (under 2 mm on the axis)', e_mm is not None and 0 <= e_mm < 2, dev)
+        d.save_screenshot(os.path.join(out, 'page-gvf-guiding.png'))
+        tid(d, 'set-line').clear()
+        tid(d, 'set-line').send_keys('hand off')
+        click(d, 'set-go')
+        time.sleep(0.3)
+        click(d, 'gvf-stop')
+        ok = until(lambda: tid(d, 'view3d').get_attribute('data-fixture') == 'ended axis', 10)
+        res.check('GVF: stopped, the fixture ended', bool(ok), str(tid(d, 'view3d').get_attribute('data-fixture')))
+        until(lambda: tid(d, 'state').text.strip() == 'RUNNING' and tid(d, 'substate').text.strip() == 'HOLD', 10)
+
         # ---- tool calibration: progress, the motion widgets blanked meanwhile ----
         for k, v in (('calib-settle', '0.1'), ('calib-collect', '0.3'), ('calib-vmax', '30')):
             tid(d, k).clear()
