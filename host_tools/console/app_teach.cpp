@@ -211,7 +211,11 @@ std::string teach_default_dir(const std::string &dir)
   exe[n] = '\0';
   std::string d(exe);
   d = d.substr(0, d.rfind('/'));   // .../bin
-  return d + "/../console/teach";
+  if (d.compare(0, 5, "/usr/") != 0 && d.compare(0, 5, "/opt/") != 0) return d + "/../console/teach";
+  // installed: the user's data directory (XDG), not beside the program
+  const char *xdg = getenv("XDG_DATA_HOME"), *home = getenv("HOME");
+  if (xdg && *xdg) return std::string(xdg) + "/modicas/teach";
+  return std::string(home && *home ? home : "/tmp") + "/.local/share/modicas/teach";
 }
 
 std::unique_ptr<exec_module> make_teach_module(const std::string &dir)

@@ -18,7 +18,9 @@
 #include "exec.h"
 
 // The teach files' directory: `dir` if not empty, else $MODICAS_TEACH_DIR,
-// else <exe dir>/../console/teach (build/console/teach/ in the build tree).
+// else <exe dir>/../console/teach (build/console/teach/ in the build tree),
+// for a program under /usr or /opt $XDG_DATA_HOME/modicas/teach
+// (~/.local/share/modicas/teach).
 std::string teach_default_dir(const std::string &dir);
 
 std::unique_ptr<exec_module> make_teach_module(const std::string &dir);

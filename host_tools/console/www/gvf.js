@@ -103,10 +103,13 @@
     // errors of this panel's task messages (a spec that does not parse)
     if (m.status === 'error' && /GVF|gvf/.test(m.reason || '')) $('gvf-text').textContent = m.reason;
   });
-  M.on('tel', function (t) {
+  var shown = { sw: '', dev: '' };
+  M.on('tel', function (t) {   // the DOM only when the text changes
     var sw = t.switches || 0;
-    $('gvf-switches').textContent = (sw & 1 ? 'S1 pressed' : 'S1 -') + ', ' + (sw & 2 ? 'S2 pressed' : 'S2 -');
-    $('gvf-deviation').textContent = (t.vf_e_mm || 0).toFixed(2) + ' mm, ' + (t.vf_e_deg || 0).toFixed(2) + ' deg';
+    var s1 = (sw & 1 ? 'S1 pressed' : 'S1 -') + ', ' + (sw & 2 ? 'S2 pressed' : 'S2 -');
+    var s2 = (t.vf_e_mm || 0).toFixed(2) + ' mm, ' + (t.vf_e_deg || 0).toFixed(2) + ' deg';
+    if (s1 !== shown.sw) { $('gvf-switches').textContent = s1; shown.sw = s1; }
+    if (s2 !== shown.dev) { $('gvf-deviation').textContent = s2; shown.dev = s2; }
   });
   ['gui', 'control'].forEach(function (t) { M.on(t, enable); });
   M.on('hello', function (m) { running = !!(m.panels && m.panels.gvf === 'running'); enable(); });

@@ -2,7 +2,7 @@
 // docs/console.md "Live plots"): joints [deg], TCP speed [mm/s], wrench at
 // the TCP [N, N m] and the fixture deviation [mm, deg], the last WINDOW_S
 // seconds of `tel` (target time t), drawn on plain canvases in #plots
-// (data-testid plot-joints, plot-speed, plot-wrench, plot-deviation), 10 Hz.
+// (data-testid plot-joints, plot-speed, plot-wrench, plot-deviation), 5 Hz.
 (function () {
   'use strict';
   var M = window.modicas;
@@ -47,7 +47,9 @@
 
   function nice(x) { return Math.abs(x) >= 100 ? x.toFixed(0) : Math.abs(x) >= 1 ? x.toFixed(1) : x.toFixed(2); }
   function draw(p) {
-    var c = p.canvas, g = c.getContext('2d'), W = c.width, H = c.height, L = 46, R = 8, TOP = 16, B = 16;
+    // willReadFrequently: a CPU-backed canvas; on a PC without a GPU (and
+    // headless chromium) the GPU-emulated one took seconds per frame
+    var c = p.canvas, g = c.getContext('2d', { willReadFrequently: true }), W = c.width, H = c.height, L = 46, R = 8, TOP = 16, B = 16;
     g.fillStyle = '#15181e';
     g.fillRect(0, 0, W, H);
     g.fillStyle = '#c8ccd4';
@@ -75,11 +77,13 @@
     g.fillText('-' + WINDOW_S + ' s', L, H - 3);
     g.fillText('t = ' + t1.toFixed(1) + ' s', W - R - 70, H - 3);
     var k = p.v[n - 1].length;
+    // at most ~one point per two pixel columns: the samples are decimated
+    var step = Math.max(1, Math.ceil((n - i0) / ((W - L - R) / 2)));
     for (var j = 0; j < k; j++) {
       g.strokeStyle = COLORS[j % COLORS.length];
       g.beginPath();
       var started = false;
-      for (var m = i0; m < n; m++) {
+      for (var m = i0; m < n; m += (m + step < n || m === n - 1) ? step : n - 1 - m) {
         var x = p.v[m][j];
         if (!isFinite(x)) { started = false; continue; }
         if (!started) { g.moveTo(X(p.t[m]), Y(x)); started = true; } else g.lineTo(X(p.t[m]), Y(x));
@@ -89,5 +93,5 @@
       g.fillText(p.def.names[j] || '', L + 120 + 44 * j, 11);
     }
   }
-  setInterval(function () { plots.forEach(draw); }, 100);
+  setInterval(function () { if (!document.hidden) plots.forEach(draw); }, 200);
 })();

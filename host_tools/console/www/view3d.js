@@ -19,7 +19,7 @@
     return;
   }
   var T = window.THREE;
-  var renderer = new T.WebGLRenderer({ canvas: canvas, antialias: true, preserveDrawingBuffer: true });
+  var renderer = new T.WebGLRenderer({ canvas: canvas, antialias: false });
   renderer.setPixelRatio(1);
   renderer.setSize(canvas.width, canvas.height, false);
   renderer.setClearColor(0x1c1f26, 1);
@@ -77,7 +77,7 @@
   function geom_mesh(g) {
     var s = g.size, mat = material(g.rgba), obj;
     switch (g.type) {
-      case 'sphere': obj = new T.Mesh(new T.SphereBufferGeometry(s[0], 20, 14), mat); break;
+      case 'sphere': obj = new T.Mesh(new T.SphereBufferGeometry(s[0], 16, 10), mat); break;
       case 'ellipsoid':
         obj = new T.Mesh(new T.SphereBufferGeometry(1, 20, 14), mat);
         obj.scale.set(s[0], s[1], s[2]);
@@ -85,13 +85,13 @@
       case 'box': obj = new T.Mesh(new T.BoxBufferGeometry(2 * s[0], 2 * s[1], 2 * s[2]), mat); break;
       case 'cylinder':
       case 'capsule': {
-        var cyl = new T.CylinderBufferGeometry(s[0], s[0], 2 * s[1], 24);
+        var cyl = new T.CylinderBufferGeometry(s[0], s[0], 2 * s[1], 20);
         cyl.rotateX(Math.PI / 2);   // three's cylinders are along y; MuJoCo's along z
         obj = new T.Group();
         obj.add(new T.Mesh(cyl, mat));
         if (g.type === 'capsule') {
           [-1, 1].forEach(function (d) {
-            var cap = new T.Mesh(new T.SphereBufferGeometry(s[0], 20, 12), mat);
+            var cap = new T.Mesh(new T.SphereBufferGeometry(s[0], 16, 8), mat);
             cap.position.set(0, 0, d * s[1]);
             obj.add(cap);
           });
@@ -136,7 +136,12 @@
     });
     byName[b.name] = content;
   }
+  var qShown = [];
   function set_joints(qdeg) {
+    var same = qShown.length === qdeg.length;
+    for (var k = 0; same && k < qdeg.length; k++) same = Math.abs(qdeg[k] - qShown[k]) < 1e-3;
+    if (same && joints.length) return;   // nothing to draw anew
+    qShown = qdeg.slice();
     for (var i = 0; i < joints.length && i < qdeg.length; i++) {
       var j = joints[i];
       if (!j) continue;
@@ -157,6 +162,7 @@
       build_body(b, byName[b.parent], byName);
     });
     canvas.setAttribute('data-model', 'loaded');
+    qShown = [];
     if (M.tel) set_joints(M.tel.q_deg);
     dirty = true;
   }).catch(function (e) {
@@ -324,11 +330,13 @@
   });
   M.on('fixture', set_fixture);
 
-  // ---- render only what changed, at most ~30 frames a second ----
+  // ---- render only what changed, at most ~12 frames a second, no MSAA:
+  // swiftshader (a headless browser, a PC without a GPU) renders on the CPU,
+  // and the page's own timers (jog: a message every 100 ms) must not starve ----
   var frames = 0, lastDraw = 0;
   function loop(ts) {
     requestAnimationFrame(loop);
-    if (!dirty || ts - lastDraw < 33) return;
+    if (!dirty || document.hidden || ts - lastDraw < 80) return;
     lastDraw = ts;
     dirty = false;
     renderer.render(scene, camera);
