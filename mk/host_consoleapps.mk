@@ -27,6 +27,11 @@ TEST_STEPS += console-model-test
 console-model-test: $(CONSOLE_MODEL) $(BIN)/mjcf_fk
 	@echo "== console: model.json against MuJoCo's forward kinematics =="
 	python3 tests/console/check_model.py sim_hal/models/pa10_6c.xml $(CONSOLE_MODEL) $(BIN)/mjcf_fk
+	@echo "== console: ... and the check fails for a model.json with one body 1 um off =="
+	python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); b=[b for b in d["bodies"] if b["name"]=="forearm"][0]; b["pos"][2]+=1e-6; json.dump(d,open(sys.argv[2],"w"))' \
+	  $(CONSOLE_MODEL) $(BUILD)/console-model-bad.json
+	! python3 tests/console/check_model.py sim_hal/models/pa10_6c.xml $(BUILD)/console-model-bad.json $(BIN)/mjcf_fk > $(BUILD)/console-model-bad.log
+	grep -q "FAIL body forearm" $(BUILD)/console-model-bad.log
 
 # ---- the execution modules' logic and its unit tests ---------------------------
 # teach.c and gvf_preview.c are host code (HOST_CPPFLAGS: proto, host_tools/lib);

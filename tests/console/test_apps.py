@@ -82,9 +82,9 @@ class Stack:
         env['MODICAS_TEACH_DIR'] = teach_dir
         part = 'consoleapps-test-%d' % os.getpid()
         b = os.path.join(build, 'bin')
-        # --host-lease 2: a starting chromium can starve a participant on a loaded 2-core machine
+        # --host-lease 5: a starting chromium can starve a participant on a loaded 2-core machine (console-test saw HOST_LOST at load 26 with 2)
         self._spawn([os.path.join(b, 'modicasd'), '--hal', 'mujoco', '--clock', 'sim', '--pace', '1', '--domain',
-                     str(domain), '--partition', part, '--host-lease', '2'], os.path.join(out, 'modicasd.log'), env)
+                     str(domain), '--partition', part, '--host-lease', '5'], os.path.join(out, 'modicasd.log'), env)
         p = self._spawn([os.path.join(b, 'modicas-console'), '--domain', str(domain), '--partition', part, '--http',
                          '127.0.0.1:0', '--connect-timeout', '30'], os.path.join(out, 'console.log'), env, True)
         self.url = p.stdout.readline().decode().strip()
