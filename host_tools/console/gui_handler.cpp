@@ -1,4 +1,5 @@
 // gui_handler.cpp - see gui_handler.hpp.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -13,15 +14,24 @@ namespace {
 struct bitname {
   uint32_t bit;
   const char *name;
+  const char *text;
 };
 const bitname kFaults[] = {
-#define MODICAS_FAULT_BIT(name, bit, text) {1u << (bit), #name},
+#define MODICAS_FAULT_BIT(name, bit, text) {1u << (bit), #name, text},
 #include "telemetry_bits.def"
 };
 const bitname kSafety[] = {
-#define MODICAS_SAFETY_BIT(name, bit, text) {1u << (bit), #name},
+#define MODICAS_SAFETY_BIT(name, bit, text) {1u << (bit), #name, text},
 #include "telemetry_bits.def"
 };
+
+template <size_t N>
+json texts_of(const bitname (&t)[N])
+{
+  json o = json::object();
+  for (const auto &b : t) o[b.name] = b.text;
+  return o;
+}
 
 template <size_t N>
 json names_of(uint32_t v, const bitname (&t)[N])
@@ -178,6 +188,10 @@ json gh_hello(console *c, const ws_client &w)
   if (c->dds.drm)
     for (int i = 0; i < modicas_mdl_count(c->dds.drm); i++) mdl.push_back(modicas_mdl_at(c->dds.drm, i)->tag);
   cfg["mdl"] = mdl;
+  cfg["host_id"] = c->dds.cmd ? modicas_host_id(c->dds.cmd) : 0;
+  cfg["identity"] = c->dds.cmd ? modicas_identity(c->dds.cmd) : "";
+  cfg["fault_text"] = texts_of(kFaults);     // what each name in status.faults means
+  cfg["safety_text"] = texts_of(kSafety);
   return json{{"type", "hello"}, {"client", w.id}, {"readonly", !w.authed}, {"config", cfg},
               {"panels", exec_panels(c)}};
 }
@@ -269,6 +283,11 @@ static void handler_main(console *c)
   double prev_p[3] = {0, 0, 0}, prev_t = -1, speed = 0;
   for (;;) {
     {
+      // Asleep until the next frame is due (or the next status), then
+      // awake for the first packet that comes after it: a few wake-ups per
+      // frame, not one per target cycle, and the frame is fresh.
+      double due = std::min(last_tel + period * 0.98, last_status + 0.1) - modicas_now() - 0.002;
+      if (due > 0) std::this_thread::sleep_for(std::chrono::duration<double>(std::min(due, 0.1)));
       std::unique_lock<std::mutex> lk(d->tel_mu);
       d->tel_cv.wait_for(lk, std::chrono::milliseconds(20), [&] { return d->tel_gen != seen; });
       seen = d->tel_gen;

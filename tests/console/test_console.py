@@ -29,9 +29,11 @@ APP_SCRIPTS = ['view3d.js', 'plots.js', 'teach.js', 'calib.js', 'gvf.js']   # th
 
 
 class Checks:
-    def __init__(self):
+    def __init__(self, out):
         self.passed = 0
         self.failed = []
+        self.out = out
+        self.page = None   # the driver whose page log and screenshot a failure keeps
 
     def check(self, name, ok, detail=''):
         print('%s  %s%s' % ('PASS' if ok else 'FAIL', name, ('  (' + detail + ')') if detail else ''), flush=True)
@@ -39,6 +41,13 @@ class Checks:
             self.passed += 1
         else:
             self.failed.append(name)
+            if self.page:
+                try:
+                    n = len(self.failed)
+                    self.page.save_screenshot(os.path.join(self.out, 'fail-%d.png' % n))
+                    print('      page log: ' + ' | '.join(text(self.page, 'log').splitlines()[-6:]), flush=True)
+                except Exception:
+                    pass
         return ok
 
 
@@ -97,7 +106,7 @@ def main():
     out = os.path.join(os.path.abspath(a.build), 'console')
     www = os.path.join(os.path.abspath(a.build), 'share', 'modicas', 'console')
     os.makedirs(out, exist_ok=True)
-    c = Checks()
+    c = Checks(out)
     t_start = time.monotonic()
     st = Stack(a.build, a.domain, 'console-test', console_args=['--selftest'], logdir=out)
     d1 = d2 = watch = None
@@ -106,6 +115,7 @@ def main():
         c.check('the console says hello', watch.wait(lambda m: m['type'] == 'hello') is not None)
 
         d1 = browser()
+        c.page = d1
         d1.get(st.url)
         c.check('page shows the state CONFIGURATION', until(lambda: text(d1, 'state') == 'CONFIGURATION', 15),
                 text(d1, 'state'))
@@ -191,6 +201,7 @@ def main():
         t_close = time.monotonic()
         d1.close()
         d1.switch_to.window(spare)
+        c.page = d2
         # first telemetry after the close with the arm at rest, and it stays so
         def stopped_at():
             with watch.cv:
@@ -233,16 +244,59 @@ def main():
         c.check('GUI handler blanks only: the command still goes (the target decides)', r and r['status'] == 'done',
                 str(r))
 
+        # waited tasks: a newer motion supersedes the older (its own participant each)
+        until(lambda: watch.latest('status')['substate'] == 'HOLD', 10)
+        m3 = watch.mark()
+        watch.send({'type': 'cmd', 'id': 1, 'line': 'PTP 40 0 0 0 0 0', 'wait': True})
+        time.sleep(0.4)
+        watch.send({'type': 'cmd', 'id': 2, 'line': 'PTP 0 30 90 0 60 0', 'wait': True})
+        fin = lambda i: (lambda m: m['type'] == 'reply' and m['id'] == i and m['status'] != 'accepted')
+        r1 = watch.wait(fin(1), 20, m3)
+        r2 = watch.wait(fin(2), 30, m3)
+        acc1 = watch.wait(lambda m: m['type'] == 'reply' and m['id'] == 1 and m['status'] == 'accepted', 1, m3)
+        c.check('a waited PTP superseded by a newer one: accepted, then failed with SUPERSEDED (16); the newer done',
+                acc1 is not None and r1 and r1['status'] == 'failed' and r1['code'] == 16 and r2 and
+                r2['status'] == 'done', '%s / %s' % (r1, r2))
+        # jog in CVEL: the TCP moves along base z only
+        p0 = watch.latest('tel')['tcp_mm']
+        for _ in range(6):
+            watch.send({'type': 'jog', 'axis': 2, 'dir': 1, 'mode': 'cvel'})
+            time.sleep(0.1)
+        watch.send({'type': 'jog_stop'})
+        time.sleep(0.5)
+        p1 = watch.latest('tel')['tcp_mm']
+        dz, dxy = p1[2] - p0[2], max(abs(p1[0] - p0[0]), abs(p1[1] - p0[1]))
+        c.check('jog in CVEL along z moves the TCP up, not sideways', dz > 1.0 and dxy < 0.1 * dz,
+                'dz %.2f mm, dxy %.2f mm' % (dz, dxy))
+        # one jog message and no more: the console stops the set points after 250 ms
+        m4 = watch.mark()
+        watch.send({'type': 'jog', 'axis': 1, 'dir': 1, 'mode': 'jvel'})
+        time.sleep(1.0)
+        with watch.cv:
+            tel = [(m['t'], m['qd_degs'][1]) for _, m in watch.msgs[m4:] if m['type'] == 'tel']
+        fast = [t for t, qd in tel if qd > 1.0]
+        span = fast[-1] - fast[0] if fast else 0   # target time: the console repeated the set point
+        c.check('one jog message alone: joint 2 moves for about 250 ms (repeated; the target alone '
+                'would stop after 0.1 s), then stops', 0.18 < span < 0.6 and all(abs(x) < 0.05 for _, x in tel[-5:]),
+                'moving %.3f s, last qd2 %.3f deg/s' % (span, tel[-1][1] if tel else 0))
+        # the planning software's switch
+        watch.send({'type': 'grant_external', 'on': True})
+        on = until(lambda: watch.latest('status')['external_granted'], 2)
+        watch.send({'type': 'grant_external', 'on': False})
+        off = until(lambda: not watch.latest('status')['external_granted'], 2)
+        c.check('grant_external switches external control on and off (status)', bool(on) and bool(off))
+
         # the page of the second browser: no JavaScript errors anywhere
         d2.save_screenshot(os.path.join(out, '04-end.png'))
         errs = js_errors(d2, www)
         c.check('no JavaScript errors in the browser log', not errs, '; '.join(errs)[:400])
-        # tel rate delivered to a client
+        # telemetry is decimated (at most --tel-hz 50; the rate it reaches is
+        # a speed figure: make console-bench)
         with watch.cv:
-            tel = [t for t, m in watch.msgs if m['type'] == 'tel']
+            tel = [m['rx'] for _, m in watch.msgs if m['type'] == 'tel']
         span = tel[-1] - tel[-200] if len(tel) > 200 else 0
         rate = 199 / span if span > 0 else 0
-        c.check('telemetry reaches a browser at 30-60 Hz', 30 <= rate <= 60, '%.1f Hz' % rate)
+        c.check('telemetry flows, decimated to at most 50 Hz (of 1 kHz)', 1 < rate <= 52, '%.1f Hz' % rate)
 
         # a console on another address needs the token
         console1 = st.console
@@ -258,6 +312,9 @@ def main():
                 bool(token) and h and h['readonly'] and refused is not None and h2 and not h2['readonly'],
                 url2.split('?')[0])
         anon.close()
+        r = withtok.cmd('GET joints')
+        c.check('a command from a browser that does not hold control is refused (error)',
+                r is not None and r['status'] == 'error' and 'control' in r['reason'], str(r))
 
         # the console dies while jogging: the target's set-point timeout (0.1 s) stops the arm
         for _ in range(5):
