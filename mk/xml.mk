@@ -1,0 +1,59 @@
+# mk/xml.mk - modicas-console's external producer: the planning software's
+# XML over TCP (host_tools/console/ext_producer.{h,c}, the schema
+# proto/external.xsd embedded at build time; docs/external-interface.md),
+# and its tests against a fake event consumer (tests/xml/).
+#
+#   make xml-test     (a `make test` step) the contract over real sockets,
+#                     replies checked with xmllint against the schema, a
+#                     fuzz-ish run of random bytes and truncated documents,
+#                     all against the producer built with ASan + UBSan
+#   make gvf-cli-test (a `make test` step) `modicas gvf CLASS key=value ...`
+#                     against modicasd --hal mujoco --clock sim
+#
+# modicas-console links $(EXT_OBJ) and $(EXT_LIBS); its objects that include
+# ext_producer.h need nothing more than host_tools/console on the path.
+
+EXT_XSD      := proto/external.xsd
+EXT_GEN      := $(BUILD)/gen/xml
+EXT_XSD_H    := $(EXT_GEN)/external_xsd.h
+EXT_XML_CFLAGS := $(shell pkg-config --cflags libxml-2.0 2>/dev/null || echo -I/usr/include/libxml2)
+EXT_LIBS     := $(shell pkg-config --libs libxml-2.0 2>/dev/null || echo -lxml2) -lpthread
+EXT_CPPFLAGS := -Ihost_tools/console -I$(EXT_GEN) $(EXT_XML_CFLAGS)
+EXT_OBJ      := $(OBJ)/host_tools/console/ext_producer.o
+EXT_HDR      := host_tools/console/ext_producer.h host_tools/console/console_event.h
+
+# The schema as a C array (proto_external_xsd, proto_external_xsd_len).
+$(EXT_XSD_H): $(EXT_XSD)
+	@mkdir -p $(@D)
+	xxd -i $< > $@.tmp && mv $@.tmp $@
+
+$(EXT_OBJ): $(EXT_XSD_H)
+$(EXT_OBJ): CPPFLAGS := $(HOST_CPPFLAGS) $(EXT_CPPFLAGS)
+
+# ---- tests ------------------------------------------------------------------------
+XMLT_BIN  := $(BIN)/xml_fake_console
+XMLT_ABIN := $(BIN)/xml_fake_console_asan
+XMLT_SRC  := tests/xml/fake_console.c
+
+$(XMLT_BIN): $(XMLT_SRC) $(EXT_OBJ) $(EXT_HDR) $(PROTO_LIB)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -Iproto $(EXT_CPPFLAGS) -o $@ $(XMLT_SRC) $(EXT_OBJ) $(PROTO_LIB) $(EXT_LIBS) -lm
+
+$(XMLT_ABIN): $(XMLT_SRC) host_tools/console/ext_producer.c $(EXT_XSD_H) $(EXT_HDR) \
+              $(BUILD)/lib/libmodicas_proto_asan.a
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(SANFLAGS) $(SAN_OPT) -Iproto $(EXT_CPPFLAGS) -o $@ $(XMLT_SRC) \
+	  host_tools/console/ext_producer.c $(BUILD)/lib/libmodicas_proto_asan.a $(EXT_LIBS) -lm
+
+.PHONY: xml-test gvf-cli-test
+xml-test: $(XMLT_BIN) $(XMLT_ABIN)
+	@echo "== external interface: XML over TCP (fake consumer, ASan) =="
+	python3 tests/xml/test_external.py --fake $(XMLT_ABIN) --fake-plain $(XMLT_BIN) \
+	  --xsd $(EXT_XSD) --out $(BUILD)/xml-test
+
+gvf-cli-test: $(BIN)/modicas $(BIN)/modicasd $(HAL_MODULES) $(MODEL_FILES)
+	@echo "== modicas gvf CLASS key=value ... =="
+	bash tests/tools/test_modicas_gvf.sh $(BIN)
+
+TEST_STEPS += xml-test gvf-cli-test
+TEST_BINS  += $(XMLT_BIN) $(XMLT_ABIN)
