@@ -425,14 +425,14 @@ int ext_producer_translate(ext_producer *p, const char *msg, size_t len, cev_req
                  root && root->name ? (const char *)root->name : "");
         goto fail;
     }
-    if (root->ns) {
-        snprintf(why, sizeof why, "invalid: <request> takes no namespace");
-        goto fail;
-    }
     char *idv = prop(root, "id");
     if (idv) {
         has_id = parse_id(idv, &id) == 0;
         xmlFree(idv);
+    }
+    if (root->ns) {
+        snprintf(why, sizeof why, "invalid: <request> takes no namespace");
+        goto fail;
     }
     p->verr[0] = 0;
     int vr = xmlSchemaValidateDoc(p->vctxt, doc);
