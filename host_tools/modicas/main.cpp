@@ -810,6 +810,33 @@ int do_gvf(const Global &g, const std::string &spec_text, bool wait) {
   return report(g, rc, res, err, "GVF", wait);
 }
 
+// GVF in the scenario syntax (docs/scenario.md): `modicas gvf cone at=... phi=25`,
+// the arguments joined into one line "GVF CLASS KEY=VALUE ..." and parsed by
+// proto_text_command (mm, deg), the same parser as scenario files, `modicas
+// run` and the console's requests.
+int do_gvf_words(const Global &g, const std::vector<std::string> &words, bool wait) {
+  std::string line = "GVF";
+  for (const auto &w : words) {
+    if (w.empty() || w.find_first_of(" \t\r\n#") != std::string::npos)
+      throw CLI::ValidationError("gvf", "'" + w + "': one CLASS or KEY=VALUE per argument, without blanks or '#'");
+    if (w == "wait" || w == "WAIT") throw CLI::ValidationError("gvf", "to wait for TSK-DONE give --wait");
+    line += " " + w;
+  }
+  if (line.size() >= PROTO_TEXT_LINE_MAX) throw CLI::ValidationError("gvf", "the fixture's arguments are too long");
+  proto_command c;
+  char perr[256] = "";
+  if (proto_text_command(line.c_str(), &c, perr, sizeof perr) != 0) throw CLI::ValidationError("gvf", perr);
+  c.wait = wait ? 1 : 0;
+  Session s;
+  int rc = open_session(g, true, s, "GVF");
+  if (rc != MODICAS_OK) return exit_of(rc);
+  modicas_result res;
+  char e[512] = "";
+  rc = modicas_send_command(s.m, &c, wait ? MODICAS_WAIT : 0, timeout_for(g, wait), &res, e, sizeof e);
+  const char *tag = res.entry ? res.entry->tag : "GVF";
+  return report(g, rc, res, e, tag, wait);
+}
+
 proto_named nv(const char *name, const std::vector<double> &v) {
   return proto_named{name, v.data(), static_cast<int>(v.size()), nullptr};
 }
@@ -1139,11 +1166,24 @@ int main(int argc, char **argv) {
 
   // gvf / trk
   std::string gvf_spec;
-  auto *c_gvf = app.add_subcommand("gvf", "GVF: a guidance virtual fixture, its fields by name as the target's MDL\n"
-                                          "has them (`modicas mdl`); SI units; unset fields 0, target_R identity");
+  std::vector<std::string> gvf_words;
+  auto *c_gvf = app.add_subcommand(
+      "gvf", "GVF: a guidance virtual fixture (thesis 5.8), in the scenario syntax of docs/scenario.md:\n"
+             "  modicas gvf cone at=620,0,330,180,0,-90 l=0,0,-1 phi=25 muv=2 [--wait]   (mm, deg)\n"
+             "or with --spec its fields by name as the target's MDL has them (`modicas mdl`;\n"
+             "SI units; unset fields 0, target_R identity)");
+  c_gvf->add_option("CLASS_AND_KEYS", gvf_words,
+                    "CLASS (target, axis, rotaxis, plane, square, rot2, tube, cone, spline, free), then KEY=VALUE ...");
   c_gvf->add_option("--spec", gvf_spec, "a JSON object, e.g. '{\"trans\":2,\"l\":[1,0,0,0,0,0]}'");
   add_wait(c_gvf);
-  c_gvf->callback([&] { action = [&] { return do_gvf(g, gvf_spec, wait); }; });
+  c_gvf->callback([&] {
+    action = [&] {
+      if (!gvf_words.empty() && !gvf_spec.empty())
+        throw CLI::ValidationError("gvf", "give CLASS KEY=VALUE ... or --spec, not both");
+      if (!gvf_words.empty()) return do_gvf_words(g, gvf_words, wait);
+      return do_gvf(g, gvf_spec, wait);
+    };
+  });
   auto *c_trk = app.add_subcommand("trk", "TRK: patient tracking (not available in this build)");
   add_wait(c_trk);
   c_trk->callback([&] { action = [&] { return send_named(g, "TRK", {}, wait); }; });
