@@ -7,6 +7,8 @@
 #                     replies checked with xmllint against the schema, a
 #                     fuzz-ish run of random bytes and truncated documents,
 #                     all against the producer built with ASan + UBSan
+#   make xml-console-test (a `make test` step) the same contract end to end:
+#                     modicas-console and modicasd --hal mujoco --clock sim
 #   make gvf-cli-test (a `make test` step) `modicas gvf CLASS key=value ...`
 #                     against modicasd --hal mujoco --clock sim
 #
@@ -57,3 +59,20 @@ gvf-cli-test: $(BIN)/modicas $(BIN)/modicasd $(HAL_MODULES) $(MODEL_FILES)
 
 TEST_STEPS += xml-test gvf-cli-test
 TEST_BINS  += $(XMLT_BIN) $(XMLT_ABIN)
+
+# modicas-console (mk/host_console.mk, read before this fragment) links the
+# producer: its object and libxml2 added to that one program's link.
+ifdef CONSOLE_BIN
+$(CONSOLE_BIN): $(EXT_OBJ)
+$(CONSOLE_BIN): CONSOLE_OBJ += $(EXT_OBJ)
+$(CONSOLE_BIN): HOST_LINK += $(EXT_LIBS)
+
+# The same contract end to end: modicas-console's own consumer, libmodicas,
+# modicasd --hal mujoco --clock sim --pace 1 (DDS domain 152, loopback).
+.PHONY: xml-console-test
+xml-console-test: $(CONSOLE_BIN) $(BIN)/modicas $(BIN)/modicasd $(HAL_MODULES) $(MODEL_FILES)
+	@echo "== external interface end to end: modicas-console + modicasd (mujoco) =="
+	python3 tests/xml/test_console_xml.py --build $(BUILD) --xsd $(EXT_XSD) --out $(BUILD)/xml-console-test
+
+TEST_STEPS += xml-console-test
+endif

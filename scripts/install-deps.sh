@@ -55,6 +55,9 @@ DEB_PACKAGES=(
   mtools              # make image: the EFI system partition without mounting
   dosfstools          # make image: mkfs.vfat
   ovmf                # make image-test: UEFI firmware for QEMU
+  libxml2-dev         # modicas-console's external producer: XML parsing, XSD validation
+  libxml2-utils       # xmllint: xml-test checks every reply against proto/external.xsd
+  xxd                 # the schema embedded into the console at build time
 )
 
 # PyPI: NAME or NAME==VERSION (a pinned one is reinstalled if another version

@@ -20,6 +20,7 @@
 #include <sys/random.h>
 
 #include "console.hpp"
+#include "ext_producer.h"
 #include "target_config.hpp"
 
 void console_selftest_register(console *c);
@@ -154,8 +155,23 @@ int main(int argc, char **argv)
   // cev_external_granted(&c) (--allow-external, or the page's switch:
   // `grant_external`). A start failure: exit 5 after the cleanup below.
   int rc = 0;
+  ext_producer *xp = nullptr;
+  {
+    ext_options xo{};
+    xo.listen = o.xml.c_str();
+    xo.log = stderr;
+    char xerr[256] = "";
+    if (ext_producer_start(&c, &xo, &xp, xerr, sizeof xerr) != 0) {
+      fprintf(stderr, "modicas-console: %s\n", xerr);
+      rc = 5;
+    } else {
+      fprintf(stderr, "modicas-console: planning software (XML over TCP) on %s port %u, external control %s\n",
+              o.xml.c_str(), (unsigned)ext_producer_port(xp), cev_external_granted(&c) ? "granted" : "not granted");
+    }
+  }
 
-  if (gui_producer_start(&c, &err) != 0) {
+  if (rc != 0) {
+  } else if (gui_producer_start(&c, &err) != 0) {
     fprintf(stderr, "modicas-console: %s\n", err.c_str());
     rc = 4;
   } else {
@@ -172,11 +188,13 @@ int main(int argc, char **argv)
     while (!g_stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   // orderly end: the jog stops the arm first, then tasks end, then servers
+  ext_producer_stop(xp);   // no new requests from the planning software
   jog_stop_module(&c);
   exec_shutdown(&c);
   gui_producer_stop(&c);
   gui_handler_stop(&c);
   event_consumer_stop(&c);
+  ext_producer_free(xp);   // after the consumer: no callback can come any more
   bool abandoned = false;
   for (bool a : c.dds.task_abandoned) abandoned |= a;
   dds_client_close(&c.dds);
