@@ -25,9 +25,9 @@ EXT_OBJ      := $(OBJ)/host_tools/console/ext_producer.o
 EXT_HDR      := host_tools/console/ext_producer.h host_tools/console/console_event.h
 
 # The schema as a C array (proto_external_xsd, proto_external_xsd_len).
-$(EXT_XSD_H): $(EXT_XSD)
+$(EXT_XSD_H): $(EXT_XSD) mk/xml.mk
 	@mkdir -p $(@D)
-	xxd -i $< > $@.tmp && mv $@.tmp $@
+	xxd -i $< | sed "s/^unsigned/static const unsigned/" > $@.tmp && mv $@.tmp $@
 
 $(EXT_OBJ): $(EXT_XSD_H)
 $(EXT_OBJ): CPPFLAGS := $(HOST_CPPFLAGS) $(EXT_CPPFLAGS)
@@ -76,3 +76,15 @@ xml-console-test: $(CONSOLE_BIN) $(BIN)/modicas $(BIN)/modicasd $(HAL_MODULES) $
 
 TEST_STEPS += xml-console-test
 endif
+
+# ---- the libFuzzer harness `xml` (DEVELOPERS.md "Fuzzing"; run by fuzz-test
+# with the others: mk/fuzz.mk is read before this fragment) --------------------
+FUZZ_XML     := $(BIN)/fuzz_xml
+FUZZ_SRC_xml := host_tools/console/ext_producer.c proto/proto.c proto/proto_names.c proto/proto_text.c
+$(FUZZ_XML): tests/fuzz/fuzz_xml.c $(FUZZ_SRC_xml) $(EXT_XSD_H) $(EXT_HDR) $(FUZZ_HDR)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_FLAGS) $(EXT_CPPFLAGS) -o $@ tests/fuzz/fuzz_xml.c $(FUZZ_SRC_xml) $(EXT_LIBS) -lm
+FUZZ_NAMES += xml
+FUZZ_BINS  += $(FUZZ_XML)
+fuzz-build fuzz-test fuzz: $(FUZZ_XML)
+TEST_BINS  += $(FUZZ_XML)

@@ -72,6 +72,10 @@ struct ext_producer {
     struct conn conns[EXT_MAX_CLIENTS];
     struct ticket tk[EXT_PENDING_MAX];
     ext_stats st;                       /* under mu */
+    ext_codec *codec;                   /* used by the thread only */
+};
+
+struct ext_codec {
     xmlSchemaPtr schema;
     xmlSchemaValidCtxtPtr vctxt;
     char verr[MSG_MAX];                 /* the first schema error of a validation */
@@ -291,7 +295,7 @@ static void on_schema_error(void *ctx, const xmlError *e)
 static void on_schema_error(void *ctx, xmlErrorPtr e)
 #endif
 {
-    ext_producer *p = ctx;
+    ext_codec *p = ctx;
     if (p->verr[0] || !e || !e->message) return;
     snprintf(p->verr, sizeof p->verr, "%s", e->message);
 }
@@ -305,7 +309,7 @@ static void on_parse_error(void *ctx, xmlErrorPtr e)
 #endif
 {
     xmlParserCtxtPtr pc = ctx;
-    ext_producer *p = pc ? pc->_private : NULL;
+    ext_codec *p = pc ? pc->_private : NULL;
     if (!p || p->perr[0] || !e || !e->message || e->level < XML_ERR_ERROR) return;
     snprintf(p->perr, sizeof p->perr, "%s", e->message);
     p->perr_col = e->int2;
@@ -368,8 +372,42 @@ static int put_numbers(sbuf *s, xmlNodePtr n, const char *name, int count)
     return 0;
 }
 
-int ext_producer_translate(ext_producer *p, const char *msg, size_t len, cev_request *rq,
-                           char *kind, char *reply, size_t replylen)
+int ext_codec_new(ext_codec **out, char *err, size_t errlen)
+{
+    *out = NULL;
+    ext_codec *x = calloc(1, sizeof *x);
+    if (!x) {
+        set_err(err, errlen, "xml: out of memory");
+        return -1;
+    }
+    xmlInitParser();
+    xmlSchemaParserCtxtPtr pc =
+        xmlSchemaNewMemParserCtxt((const char *)proto_external_xsd, (int)proto_external_xsd_len);
+    if (pc) {
+        xmlSchemaSetParserStructuredErrors(pc, on_schema_error, x);
+        x->schema = xmlSchemaParse(pc);
+        xmlSchemaFreeParserCtxt(pc);
+    }
+    if (!x->schema || !(x->vctxt = xmlSchemaNewValidCtxt(x->schema))) {
+        set_err(err, errlen, "xml: the embedded schema (proto/external.xsd) does not load: %s", x->verr);
+        ext_codec_free(x);
+        return -1;
+    }
+    xmlSchemaSetValidStructuredErrors(x->vctxt, on_schema_error, x);
+    *out = x;
+    return 0;
+}
+
+void ext_codec_free(ext_codec *x)
+{
+    if (!x) return;
+    if (x->vctxt) xmlSchemaFreeValidCtxt(x->vctxt);
+    if (x->schema) xmlSchemaFree(x->schema);
+    free(x);
+}
+
+int ext_translate(ext_codec *p, const char *msg, size_t len, cev_request *rq, char *kind, char *reply,
+                  size_t replylen)
 {
     int has_id = 0;
     uint64_t id = 0;
@@ -600,7 +638,7 @@ static void handle_line(ext_producer *p, int slot, char *msg, size_t len)
     memset(&rq, 0, sizeof rq);
     char kind = 0;
     char reply[REPLY_MAX];
-    if (ext_producer_translate(p, msg + a, len - a, &rq, &kind, reply, sizeof reply) != 0) {
+    if (ext_translate(p->codec, msg + a, len - a, &rq, &kind, reply, sizeof reply) != 0) {
         logf_(p, "client %u: %s", c->gen, reply);
         refuse(p, c, reply);
         return;
@@ -883,20 +921,10 @@ int ext_producer_start(struct console *c, const ext_options *o, ext_producer **o
     for (int i = 0; i < EXT_PENDING_MAX; i++) p->tk[i].p = p;
     pthread_mutex_init(&p->mu, NULL);
 
-    xmlInitParser();
-    xmlSchemaParserCtxtPtr pc =
-        xmlSchemaNewMemParserCtxt((const char *)proto_external_xsd, (int)proto_external_xsd_len);
-    if (pc) {
-        xmlSchemaSetParserStructuredErrors(pc, on_schema_error, p);
-        p->schema = xmlSchemaParse(pc);
-        xmlSchemaFreeParserCtxt(pc);
-    }
-    if (!p->schema || !(p->vctxt = xmlSchemaNewValidCtxt(p->schema))) {
-        set_err(err, errlen, "xml: the embedded schema (proto/external.xsd) does not load: %s", p->verr);
+if (ext_codec_new(&p->codec, err, errlen) != 0) {
         ext_producer_free(p);
         return -1;
     }
-    xmlSchemaSetValidStructuredErrors(p->vctxt, on_schema_error, p);
 
     p->lfd = socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
     int one = 1;
@@ -964,8 +992,7 @@ void ext_producer_free(ext_producer *p)
         free(p->conns[i].in);
         free(p->conns[i].out);
     }
-    if (p->vctxt) xmlSchemaFreeValidCtxt(p->vctxt);
-    if (p->schema) xmlSchemaFree(p->schema);
+    ext_codec_free(p->codec);
     pthread_mutex_destroy(&p->mu);
     free(p);
 }

@@ -82,14 +82,19 @@ void ext_producer_stop(ext_producer *p);
  * call back for a request of this producer (the consumer stopped). */
 void ext_producer_free(ext_producer *p);
 
-/* The translation alone, for tests and tools: one message (without its
- * newline) to the consumer's request. 0: rq filled (source, client and
- * wait left as they are but for wait); -1: *reply is the producer's own
- * error reply (a complete line without "\n"). `kind` (may be NULL) gets
- * 'j', 't', 's' for GET joints / tcp / state, else 0. Thread-compatible:
- * one call at a time per producer. */
-int ext_producer_translate(ext_producer *p, const char *msg, size_t len, cev_request *rq,
-                           char *kind, char *reply, size_t replylen);
+/* The translation alone (the producer's thread uses one; tests and the fuzz
+ * harness their own): the embedded schema, loaded once. */
+typedef struct ext_codec ext_codec;
+int ext_codec_new(ext_codec **out, char *err, size_t errlen);
+void ext_codec_free(ext_codec *x);
+
+/* One message (without its newline) to the consumer's request. 0: rq's id,
+ * line and wait filled (source and client left as they are); -1: *reply is
+ * the producer's own error reply (a complete line without "\n"). `kind`
+ * (may be NULL) gets 'j', 't', 's' for GET joints / tcp / state, else 0.
+ * One call at a time per codec. */
+int ext_translate(ext_codec *x, const char *msg, size_t len, cev_request *rq, char *kind, char *reply,
+                  size_t replylen);
 
 /* A consumer's reply as the XML line (without "\n") for a request of that
  * kind; 0, or -1 if it does not fit (then an error reply is written). */

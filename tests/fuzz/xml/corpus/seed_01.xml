@@ -1,0 +1,1 @@
+<request id="7"><ptp q="0 30 90 0 60 0" wait="true"/></request>

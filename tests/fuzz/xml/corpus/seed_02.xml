@@ -1,0 +1,1 @@
+<request id="8"><lin p="620 0 330" rpy="180 0 -90" wait="true"/></request>

@@ -1,0 +1,1 @@
+<request id="9"><gvf spec="cone at=620,0,330,180,0,-90 l=0,0,-1 phi=25 muv=2"/></request>

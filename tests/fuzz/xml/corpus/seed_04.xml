@@ -1,0 +1,1 @@
+<request id="10"><get what="joints"/></request>

@@ -1,0 +1,1 @@
+<request id="12"><get what="tcp"/></request>

@@ -1,0 +1,1 @@
+<request id="13"><get what="state"/></request>

@@ -1,0 +1,1 @@
+<request id="11"><stop/></request>

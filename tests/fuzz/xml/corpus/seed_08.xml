@@ -1,0 +1,1 @@
+<?xml version="1.0" encoding="UTF-8"?><request id="14"><ptp q=" 1e1  -2.5E0 9.0e1 0 6e1 0.125 " wait="1"/></request>

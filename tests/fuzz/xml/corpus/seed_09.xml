@@ -1,0 +1,1 @@
+<request id="18446744073709551615"><gvf spec="spline pts=600,0,300;650,50,300;700,0,320 mu=2" wait="false"/></request>

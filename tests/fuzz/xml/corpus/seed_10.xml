@@ -1,0 +1,1 @@
+<request id="23"><gvf spec="cone &lt;&amp;&quot;&gt;=1"/></request>

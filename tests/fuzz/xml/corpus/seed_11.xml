@@ -1,0 +1,1 @@
+<reply id="10" status="done"><joints unit="deg">0 30 90 0 60 0</joints></reply>

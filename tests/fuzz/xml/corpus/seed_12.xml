@@ -1,0 +1,1 @@
+<request id="3"><lin p="INF -INF NaN" rpy="0 0 0"/></request>
