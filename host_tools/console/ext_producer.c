@@ -46,7 +46,7 @@ struct conn {
     int skipping;           /* the line was too long: skip to its newline */
     char *out;              /* replies not yet written (under mu) */
     size_t outlen, outoff, outcap;
-    int drop;               /* close at once (output overflow; under mu) */
+    int drop;               /* close at once (2: output overflow; under mu) */
     int eof;                /* the client shut its side: close once answered */
 };
 
@@ -574,7 +574,7 @@ static void queue_line(ext_producer *p, struct conn *c, const char *line)
             size_t cap = c->outcap ? c->outcap : 4096;
             while (cap < c->outlen + k + 1) cap *= 2;
             if (cap > EXT_OUT_MAX) {
-                c->drop = 1;    /* the client does not read its replies */
+                c->drop = 2;    /* the client does not read its replies */
                 return;
             }
             char *o = realloc(c->out, cap);
@@ -686,7 +686,8 @@ static void conn_close(ext_producer *p, int slot)
     struct conn *c = &p->conns[slot];
     pthread_mutex_lock(&p->mu);
     if (c->fd >= 0) {
-        logf_(p, "client %u: closed", c->gen);
+        if (c->drop == 2) logf_(p, "client %u: closed: more than %d bytes of replies not read", c->gen, EXT_OUT_MAX);
+        else logf_(p, "client %u: closed", c->gen);
         close(c->fd);
     }
     c->fd = -1;
@@ -782,6 +783,10 @@ static void do_accept(ext_producer *p)
             logf_(p, "connection refused: %d clients already", p->o.max_clients);
             continue;
         }
+        /* a small kernel buffer: a client that stops reading is noticed
+         * after EXT_OUT_MAX plus this, not after megabytes */
+        int sndbuf = 64 * 1024;
+        setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof sndbuf);
         struct conn *c = &p->conns[slot];
         if (!c->in) c->in = malloc(p->o.line_max + 1);
         if (!c->in) {

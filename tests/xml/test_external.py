@@ -109,6 +109,22 @@ class Client:
         REPLIES.append(t)
         return t
 
+    def eof(self, timeout=5.0):
+        """True once the console has closed the connection (b"" from recv)."""
+        t0 = time.time()
+        while time.time() - t0 < timeout:
+            self.s.settimeout(max(0.01, timeout - (time.time() - t0)))
+            try:
+                d = self.s.recv(65536)
+            except socket.timeout:
+                return False
+            except OSError:
+                return True
+            if not d:
+                return True
+            self.buf += d
+        return False
+
     def reply(self, timeout=5.0):
         """The next reply as (element, text) or (None, None)."""
         t = self.line(timeout)
@@ -292,11 +308,25 @@ def test_refusals(fake):
     c.close()
 
 
+def set_grant(fake, c, on, rid):
+    """Grant or withdraw through the fake's signal and wait until the producer
+    sees it (a probe that is refused reaches no consumer; one that is taken
+    is a harmless GET state)."""
+    fake.p.send_signal(signal.SIGUSR1 if on else signal.SIGUSR2)
+    t0 = time.time()
+    while time.time() - t0 < 10:
+        [(d, _)] = c.ask('<request id="%d"><get what="state"/></request>' % rid)
+        refused = d is not None and "not granted" in d.get("reason", "")
+        if refused != on:
+            return True
+        time.sleep(0.05)
+    return False
+
+
 def test_grant(fake):
     print("external control not granted")
     c = Client(fake.port)
-    fake.p.send_signal(signal.SIGUSR2)
-    time.sleep(0.1)
+    check(set_grant(fake, c, False, 69), "withdrawn (SIGUSR2 to the fake)")
     before = len(fake.requests())
     [(d, td)] = c.ask('<request id="70"><ptp q="0 0 0 0 0 0" wait="true"/></request>')
     check(d is not None and d.get("status") == "error" and d.get("id") == "70"
@@ -305,8 +335,7 @@ def test_grant(fake):
     check(d is not None and d.get("status") == "error", "a GET too (%s)" % td)
     check(len(fake.requests()) == before, "nothing reached the consumer")
     check(c.line(0.2) is None, "one reply each")
-    fake.p.send_signal(signal.SIGUSR1)
-    time.sleep(0.1)
+    check(set_grant(fake, c, True, 73), "granted again (SIGUSR1)")
     [(d, td)] = c.ask('<request id="72"><stop/></request>')
     check(attrs(d) == {"id": "72", "status": "done"}, "granted again: done (%s)" % td)
     c.close()
@@ -341,28 +370,38 @@ def test_connections(fake):
     check(sorted((g.get("id"), g.get("status")) for g in got if g is not None)
           == [("120", "accepted"), ("120", "done"), ("121", "done")],
           "half-closed: the replies to both requests (the last without its newline)")
-    check(c.line(1.0) is None, "then the console closes it")
+    check(c.eof(5.0), "then the console closes it")
     c.close()
-    time.sleep(0.3)
 
     # at most 8 at once (the default): the ninth is told and closed
-    cs = [Client(fake.port) for _ in range(8)]
-    for c in cs:
-        c.send('<request id="1"><get what="state"/></request>')
-        c.reply()
+    served = lambda: (lambda c: (c.ask('<request id="1"><get what="state"/></request>')[0][0], c))(Client(fake.port))
+    t0 = time.time()
+    cs = []
+    while len(cs) < 8 and time.time() - t0 < 10:   # the earlier ones' closing may still be under way
+        d, c = served()
+        if d is not None and d.get("status") == "done":
+            cs.append(c)
+        else:
+            c.close()
+            time.sleep(0.05)
+    check(len(cs) == 8, "8 connections served at once")
     extra = Client(fake.port)
     d, td = extra.reply()
     check(d is not None and d.get("status") == "error" and "too many" in d.get("reason", ""),
           "a ninth connection: error 'too many connections' (%s)" % td)
-    check(extra.line(1.0) is None, "... and closed")
+    check(extra.eof(5.0), "... and closed")
     extra.close()
     for c in cs:
         c.close()
-    time.sleep(0.3)
-    c = Client(fake.port)
-    [(d, td)] = c.ask('<request id="2"><get what="state"/></request>')
-    check(d is not None and d.get("status") == "done", "after they closed a new one is served (%s)" % td)
-    c.close()
+    t0 = time.time()
+    ok = False
+    while not ok and time.time() - t0 < 10:
+        d, c = served()
+        ok = d is not None and d.get("status") == "done"
+        c.close()
+        if not ok:
+            time.sleep(0.05)
+    check(ok, "after they closed a new one is served")
 
 
 def test_fuzz(fake, seed=1, rounds=3000):
@@ -420,20 +459,31 @@ def test_fuzz(fake, seed=1, rounds=3000):
     check(d is not None and d.get("status") == "done", "and answers a valid request afterwards (%s)" % td)
     c.close()
     # a client that never reads: its replies pile up to the bound, then it is dropped
+    t1 = time.time()
     c = Client(fake.port)
     c.s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
-    big = ('<request id="5"><lin p="x"/></request>\n' * 2000).encode()
-    try:
-        for _ in range(60):
+    # long requests whose replies are long too (the schema quotes the value)
+    big = ('<request id="5"><lin p="%s" rpy="0 0 0"/></request>\n' % ("9" * 900)).encode() * 200
+    dropped = False
+    for _ in range(150):
+        try:
             c.send_raw(big)
-    except OSError:
-        pass
+        except OSError:
+            break
+        if "more than 262144 bytes of replies not read" in open(fake.err.name).read():
+            dropped = True
+            break
     c.close()
-    time.sleep(0.5)
+    for _ in range(50):
+        dropped = dropped or "more than 262144 bytes of replies not read" in open(fake.err.name).read()
+        if dropped:
+            break
+        time.sleep(0.1)
+    check(dropped, "a client that never reads is closed once 256 KiB of replies wait (%.1f s)" % (time.time() - t1))
     c = Client(fake.port)
     [(d, td)] = c.ask('<request id="998"><get what="state"/></request>')
     check(fake.alive() and d is not None and d.get("status") == "done",
-          "a client that never reads its replies does not hurt the others (%s)" % td)
+          "and the others go on (%s)" % td)
     c.close()
 
 
@@ -498,12 +548,11 @@ def main():
             os.unlink(os.path.join(a.out, f))
     fake = Fake(a.fake, a.out, "asan", ["--allow-external", "--task-ms", "30"], env)
     try:
-        test_contract(fake)
-        test_failures(fake)
-        test_refusals(fake)
-        test_grant(fake)
-        test_connections(fake)
-        test_fuzz(fake, rounds=a.fuzz_rounds)
+        for t in (test_contract, test_failures, test_refusals, test_grant, test_connections,
+                  lambda f: test_fuzz(f, rounds=a.fuzz_rounds)):
+            t1 = time.time()
+            t(fake)
+            print("  (%.1f s)" % (time.time() - t1))
     finally:
         rc = fake.stop()
     check(rc == 0, "the ASan build exits 0 at SIGTERM (rc %d)" % rc)
@@ -518,8 +567,7 @@ def main():
         [(d, td)] = c.ask('<request id="1"><stop/></request>')
         check(d is not None and d.get("status") == "error" and "not granted" in d.get("reason", ""),
               "without --allow-external every request is refused (%s)" % td)
-        plain.p.send_signal(signal.SIGUSR1)
-        time.sleep(0.1)
+        check(set_grant(plain, c, True, 3), "granted by SIGUSR1")
         (x, tx), (y, ty) = c.ask('<request id="2"><ptp q="0 30 90 0 60 0" wait="true"/></request>', 2)
         check(attrs(x) == {"id": "2", "status": "accepted"} and attrs(y) == {"id": "2", "status": "done"},
               "granted: accepted, done (%s | %s)" % (tx, ty))
