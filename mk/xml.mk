@@ -6,7 +6,8 @@
 #   make xml-test     (a `make test` step) the contract over real sockets,
 #                     replies checked with xmllint against the schema, a
 #                     fuzz-ish run of random bytes and truncated documents,
-#                     all against the producer built with ASan + UBSan
+#                     against the producer built with ASan + UBSan, then
+#                     once more (a shorter fuzz part) built with TSan
 #   make xml-console-test (a `make test` step) the same contract end to end:
 #                     modicas-console and modicasd --hal mujoco --clock sim
 #   make gvf-cli-test (a `make test` step) `modicas gvf CLASS key=value ...`
@@ -47,18 +48,27 @@ $(XMLT_ABIN): $(XMLT_SRC) host_tools/console/ext_producer.c $(EXT_XSD_H) $(EXT_H
 	$(CC) $(CFLAGS) $(SANFLAGS) $(SAN_OPT) -Iproto $(EXT_CPPFLAGS) -o $@ $(XMLT_SRC) \
 	  host_tools/console/ext_producer.c $(BUILD)/lib/libmodicas_proto_asan.a $(EXT_LIBS) -lm
 
+# ThreadSanitizer: the producer's thread against the consumer's callbacks
+XMLT_TBIN := $(BIN)/xml_fake_console_tsan
+XMLT_TSRC := $(XMLT_SRC) host_tools/console/ext_producer.c proto/proto.c proto/proto_names.c proto/proto_text.c
+$(XMLT_TBIN): $(XMLT_TSRC) $(EXT_XSD_H) $(EXT_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(TSANFLAGS) -O1 -g1 -Iproto $(EXT_CPPFLAGS) -o $@ $(XMLT_TSRC) $(EXT_LIBS) -lm
+
 .PHONY: xml-test gvf-cli-test
-xml-test: $(XMLT_BIN) $(XMLT_ABIN)
-	@echo "== external interface: XML over TCP (fake consumer, ASan) =="
+xml-test: $(XMLT_BIN) $(XMLT_ABIN) $(XMLT_TBIN)
+	@echo "== external interface: XML over TCP (fake consumer, ASan, then TSan) =="
 	python3 tests/xml/test_external.py --fake $(XMLT_ABIN) --fake-plain $(XMLT_BIN) \
 	  --xsd $(EXT_XSD) --out $(BUILD)/xml-test
+	python3 tests/xml/test_external.py --fake $(XMLT_TBIN) --tsan --fuzz-rounds 500 \
+	  --xsd $(EXT_XSD) --out $(BUILD)/xml-test-tsan
 
 gvf-cli-test: $(BIN)/modicas $(BIN)/modicasd $(HAL_MODULES) $(MODEL_FILES)
 	@echo "== modicas gvf CLASS key=value ... =="
 	bash tests/tools/test_modicas_gvf.sh $(BIN)
 
 TEST_STEPS += xml-test gvf-cli-test
-TEST_BINS  += $(XMLT_BIN) $(XMLT_ABIN)
+TEST_BINS  += $(XMLT_BIN) $(XMLT_ABIN) $(XMLT_TBIN)
 
 # modicas-console (mk/host_console.mk, read before this fragment) links the
 # producer: its object and libxml2 added to that one program's link.

@@ -538,15 +538,18 @@ def main():
     ap.add_argument("--xsd", required=True)
     ap.add_argument("--out", required=True)
     ap.add_argument("--fuzz-rounds", type=int, default=3000)
+    ap.add_argument("--tsan", action="store_true", help="--fake is a ThreadSanitizer build")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     t0 = time.time()
     env = {"ASAN_OPTIONS": "detect_leaks=1:abort_on_error=1:log_path=" + os.path.join(a.out, "asan"),
-           "UBSAN_OPTIONS": "print_stacktrace=1:halt_on_error=1:log_path=" + os.path.join(a.out, "ubsan")}
+           "UBSAN_OPTIONS": "print_stacktrace=1:halt_on_error=1:log_path=" + os.path.join(a.out, "ubsan"),
+           "TSAN_OPTIONS": "halt_on_error=1:second_deadlock_stack=1:log_path=" + os.path.join(a.out, "tsan")}
+    san = "tsan" if a.tsan else "asan"
     for f in os.listdir(a.out):
-        if f.startswith("asan") or f.startswith("ubsan"):
+        if f.startswith(("asan.", "ubsan.", "tsan.")) and f.split(".")[-1].isdigit():
             os.unlink(os.path.join(a.out, f))
-    fake = Fake(a.fake, a.out, "asan", ["--allow-external", "--task-ms", "30"], env)
+    fake = Fake(a.fake, a.out, san + "-run", ["--allow-external", "--task-ms", "30"], env)
     try:
         for t in (test_contract, test_failures, test_refusals, test_grant, test_connections,
                   lambda f: test_fuzz(f, rounds=a.fuzz_rounds)):
@@ -555,9 +558,8 @@ def main():
             print("  (%.1f s)" % (time.time() - t1))
     finally:
         rc = fake.stop()
-    check(rc == 0, "the ASan build exits 0 at SIGTERM (rc %d)" % rc)
-    reports = [f for f in os.listdir(a.out) if f.startswith("asan") and not f.endswith((".port", ".requests", ".stderr"))
-               or f.startswith("ubsan")]
+    check(rc == 0, "the %s build exits 0 at SIGTERM (rc %d)" % (san, rc))
+    reports = [f for f in os.listdir(a.out) if f.startswith(("asan.", "ubsan.", "tsan.")) and f.split(".")[-1].isdigit()]
     check(not reports, "no sanitizer report (%s)" % reports)
 
     if a.fake_plain:
