@@ -24,6 +24,7 @@
 #include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/eventfd.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -511,6 +512,14 @@ int ext_translate(ext_codec *p, const char *msg, size_t len, cev_request *rq, ch
         } else {
             const char *t = spec;
             while (*t == ' ') t++;
+            /* the word `wait` would set the command's own wait flag: the
+             * request's attribute is the one way to ask for it */
+            for (const char *w = t; *w;) {
+                while (*w == ' ' || *w == '\t') w++;
+                size_t k = strcspn(w, " \t");
+                if (k == 4 && strncasecmp(w, "wait", 4) == 0) bad = 2;
+                w += k;
+            }
             sb_str(&s, "GVF ");
             sb_str(&s, t);
             for (char *c = rq->line; *c; c++)  /* one line: the schema allows no control character */
@@ -541,7 +550,10 @@ int ext_translate(ext_codec *p, const char *msg, size_t len, cev_request *rq, ch
         bad = 1;
     }
     if (bad || s.over) {
-        snprintf(why, sizeof why, s.over ? "invalid: the command is too long" : "invalid: unknown command");
+        snprintf(why, sizeof why, "%s",
+                 s.over     ? "invalid: the command is too long"
+                 : bad == 2 ? "invalid: spec: no word 'wait' (the attribute wait=\"true\" asks for it)"
+                            : "invalid: unknown command");
         goto fail;
     }
     rq->id = id;

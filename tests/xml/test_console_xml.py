@@ -253,6 +253,18 @@ def main():
         check(d is not None and d.get("id") == "19" and d.get("reason", "").startswith("invalid"),
               "a document the schema refuses: error (%s)" % td)
 
+        # the round trip of a GET through console, libmodicas and the target
+        # (a figure, not a check: speed targets belong to `make bench`)
+        rtt = []
+        for i in range(20):
+            t1 = time.time()
+            [(d, _)] = c.ask('<request id="%d"><get what="joints"/></request>' % (1000 + i))
+            if d is not None and d.get("status") == "done":
+                rtt.append((time.time() - t1) * 1e3)
+        rtt.sort()
+        if rtt:
+            print("  GET joints round trip over XML: median %.1f ms, max %.1f ms (%d)" % (rtt[len(rtt) // 2], rtt[-1],
+                                                                                      len(rtt)))
         [(d, td)] = c.ask('<request id="20"><stop/></request>')
         check(st(d).get("id") == "20" and st(d).get("status") in ("accepted", "done"), "stop: taken (%s)" % td)
         if st(d).get("status") == "accepted":

@@ -275,6 +275,7 @@ def test_refusals(fake):
         ('<reply id="51" status="done"/>', None),                              # a reply is no request
         ('<request id="52" xmlns="urn:other"><stop/></request>', "52"),        # namespace
         ('<request id="53">text<stop/></request>', "53"),                      # text content
+        ('<request id="54"><gvf spec="free WAIT"/></request>', "54"),           # the word wait: use the attribute
     ]
     for m, rid in cases_inv:
         [(d, td)] = c.ask(m)
