@@ -58,9 +58,9 @@ $(XMLT_TBIN): $(XMLT_TSRC) $(EXT_XSD_H) $(EXT_HDR)
 .PHONY: xml-test gvf-cli-test
 xml-test: $(XMLT_BIN) $(XMLT_ABIN) $(XMLT_TBIN)
 	@echo "== external interface: XML over TCP (fake consumer, ASan, then TSan) =="
-	python3 tests/xml/test_external.py --fake $(XMLT_ABIN) --fake-plain $(XMLT_BIN) \
+	/usr/bin/python3 tests/xml/test_external.py --fake $(XMLT_ABIN) --fake-plain $(XMLT_BIN) \
 	  --xsd $(EXT_XSD) --out $(BUILD)/xml-test
-	python3 tests/xml/test_external.py --fake $(XMLT_TBIN) --tsan --fuzz-rounds 500 \
+	/usr/bin/python3 tests/xml/test_external.py --fake $(XMLT_TBIN) --tsan --fuzz-rounds 500 \
 	  --xsd $(EXT_XSD) --out $(BUILD)/xml-test-tsan
 
 gvf-cli-test: $(BIN)/modicas $(BIN)/modicasd $(HAL_MODULES) $(MODEL_FILES)
@@ -82,7 +82,7 @@ $(CONSOLE_BIN): HOST_LINK += $(EXT_LIBS)
 .PHONY: xml-console-test
 xml-console-test: $(CONSOLE_BIN) $(BIN)/modicas $(BIN)/modicasd $(HAL_MODULES) $(MODEL_FILES)
 	@echo "== external interface end to end: modicas-console + modicasd (mujoco) =="
-	python3 tests/xml/test_console_xml.py --build $(BUILD) --xsd $(EXT_XSD) --out $(BUILD)/xml-console-test
+	/usr/bin/python3 tests/xml/test_console_xml.py --build $(BUILD) --xsd $(EXT_XSD) --out $(BUILD)/xml-console-test
 
 TEST_STEPS += xml-console-test
 endif

@@ -21,7 +21,8 @@ export CYCLONEDDS_URI="file://$ROOT/config/cyclonedds-loopback.xml"
 export EGL_PLATFORM=${EGL_PLATFORM:-surfaceless}
 DOMAIN=151
 PART=modicas-gvftest-$$
-M=("$BIN/modicas" --domain "$DOMAIN" --partition "$PART" --connect-timeout 20)
+M0=("$BIN/modicas" --domain "$DOMAIN" --partition "$PART" --connect-timeout 30)
+M=("${M0[@]}" --timeout 30)   # acknowledgements: generous on a loaded machine
 fails=0
 pass() { echo "  ok   $*"; }
 fail() { echo "  FAIL $*"; fails=$((fails + 1)); }
@@ -55,7 +56,8 @@ awk -v a="$t0" -v b="$t1" 'BEGIN { exit !(b - a < 3) }' && pass "refused without
   fail "a usage error waited for the target"
 
 echo "against modicasd --hal mujoco --clock sim --pace 1 (domain $DOMAIN, partition $PART)"
-"$BIN/modicasd" --hal mujoco --clock sim --pace 1 --domain "$DOMAIN" --partition "$PART" \
+# --host-lease 5: a loaded machine stalls processes for seconds (as in tests/console)
+"$BIN/modicasd" --hal mujoco --clock sim --pace 1 --domain "$DOMAIN" --partition "$PART" --host-lease 5 \
   --ack-log "$OUT/acks.log" 2> "$OUT/modicasd.log" &
 target=$!
 waiter=
@@ -95,7 +97,7 @@ expect_rc 0 "ABORT (ends the fixture, stays RUNNING)" "${M[@]}" abort
 sleep 0.3
 
 # --wait: returns only when the fixture ends
-"${M[@]}" --json --timeout 60 gvf axis at=620,0,310,180,0,-90 l=0,0,1 r=20 mu=4 --wait \
+"${M0[@]}" --json --timeout 60 gvf axis at=620,0,310,180,0,-90 l=0,0,1 r=20 mu=4 --wait \
   > "$OUT/wait.json" 2> "$OUT/wait.err" &
 waiter=$!
 sleep 2

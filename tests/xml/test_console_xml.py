@@ -9,7 +9,9 @@ The arm's pose is checked through an independent path: `modicas get joints
 --json` / `get tcp --json` over DDS, and the commanded values.
 
 Checked: not granted (console without --allow-external): refused with a
-reason and the arm does not move; granted: get state, ptp wait
+reason and the arm does not move; the page's switch (grant_external from
+the browser holding control, over the console's WebSocket) grants and
+withdraws it; granted (--allow-external): get state, ptp wait
 (accepted/done, joints within 0.1 deg of the target), lin wait (the TCP
 within 0.5 mm), a lin out of reach (failed, the target's code and reason),
 a ptp beyond a joint limit (failed JOINT_LIMIT), gvf (done, the target's
@@ -94,14 +96,17 @@ class Run:
 
     def cli(self, *args, check_rc=None):
         r = subprocess.run([os.path.join(self.bin, "modicas"), "--domain", str(DOMAIN), "--partition", self.part,
-                            "--connect-timeout", "20"] + list(args), env=self.env, stdout=subprocess.PIPE,
+                            "--connect-timeout", "30", "--timeout", "60"] + list(args), env=self.env, stdout=subprocess.PIPE,
                            stderr=subprocess.PIPE, text=True, timeout=120)
         return r
 
     def target(self):
         log = open(os.path.join(self.a.out, "modicasd.log"), "w")
         p = subprocess.Popen([os.path.join(self.bin, "modicasd"), "--hal", "mujoco", "--clock", "sim", "--pace", "1",
-                              "--domain", str(DOMAIN), "--partition", self.part], env=self.env, stderr=log,
+                              "--domain", str(DOMAIN), "--partition", self.part,
+                              # a loaded machine stalls processes for seconds (COMM_LOST / HOST_LOST seen
+                              # at load 26 with the default lease, as in tests/console)
+                              "--host-lease", "5"], env=self.env, stderr=log,
                              stdout=log)
         self.procs.append(p)
         return p
@@ -126,7 +131,7 @@ class Run:
         if port is None:
             raise SystemExit("modicas-console did not start (%s): %s" % (name, open(errp).read()[-2000:]))
         # the URL line on stdout says the console is serving
-        p.stdout.readline()
+        p.url = p.stdout.readline().strip()
         return p, port
 
     def stop(self, p):
@@ -192,6 +197,31 @@ def main():
         q1 = joints_cli(run)
         check(q0 is not None and q1 is not None and max(abs(x - y) for x, y in zip(q0, q1)) < 0.05,
               "the arm did not move (%s -> %s)" % (q0, q1))
+
+        # the page's switch: the browser that holds control grants it (docs/console.md)
+        try:
+            import websocket
+        except ImportError:
+            websocket = None
+        if check(websocket is not None, "python3-websocket for the page's switch (/usr/bin/python3)"):
+            ws_url = re.sub(r"^http://([^/]+)/.*$", r"ws://\1/ws", p.url)
+            ws = websocket.create_connection(ws_url, timeout=10)
+            ws.send(json.dumps({"type": "take_control"}))
+            time.sleep(0.3)
+            ws.send(json.dumps({"type": "grant_external", "on": True}))
+
+            def probe(rid, want_granted):
+                t1 = time.time()
+                while time.time() - t1 < 10:
+                    [(d, _)] = c.ask('<request id="%d"><get what="state"/></request>' % rid)
+                    if d is not None and (d.get("status") == "done") == want_granted:
+                        return True
+                    time.sleep(0.1)
+                return False
+            check(probe(3, True), "granted by the page's switch (grant_external from the holder's WebSocket)")
+            ws.send(json.dumps({"type": "grant_external", "on": False}))
+            check(probe(4, False), "withdrawn by the switch: refused again")
+            ws.close()
         c.s.close()
         check(run.stop(p) == 0, "that console exits 0 at SIGTERM")
 
