@@ -46,6 +46,8 @@ class Stack:
     def start_console(self, extra, log='console.log', http='127.0.0.1:0'):
         argv = [os.path.join(self.build, 'bin', 'modicas-console'), '--domain', str(self.domain), '--partition',
                 self.partition, '--http', http, '--connect-timeout', '30'] + extra
+        if '--xml' not in extra:    # the external producer on a free port: consoles side by side
+            argv += ['--xml', '127.0.0.1:0']
         p = self._spawn(argv, log, stdout=subprocess.PIPE)
         line = p.stdout.readline().decode().strip()
         if not line.startswith('http://'):
