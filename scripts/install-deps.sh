@@ -63,6 +63,9 @@ DEB_PACKAGES=(
   chromium-driver     # ... driven by selenium
   python3-selenium    # the console's browser tests (tests/console/)
   python3-websocket   # the console's test and benchmark clients
+  libxml2-dev         # modicas-console's external producer: XML parsing, XSD validation
+  libxml2-utils       # xmllint: xml-test checks every reply against proto/external.xsd
+  xxd                 # the schema embedded into the console at build time
 )
 
 # PyPI: NAME or NAME==VERSION (a pinned one is reinstalled if another version
