@@ -1184,7 +1184,7 @@ int main(int argc, char **argv) {
       return do_gvf(g, gvf_spec, wait);
     };
   });
-  auto *c_trk = app.add_subcommand("trk", "TRK: patient tracking (not available in this build)");
+  auto *c_trk = app.add_subcommand("trk", "TRK: patient tracking, keep the tool-patient relation (docs/controllers.md)");
   add_wait(c_trk);
   c_trk->callback([&] { action = [&] { return send_named(g, "TRK", {}, wait); }; });
 
