@@ -28,7 +28,7 @@ $(SEC_PEER): $(OBJ)/tests/security/sec_peer.o $(FW_LIB) $(KIN_LIB) $(PROTO_LIB)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -o $@ $< -Wl,--start-group $(FW_LIB) $(KIN_LIB) $(PROTO_LIB) -Wl,--end-group $(DDS_LIBS) -lpthread -lm
 
-security-test: $(PKI_STAMP) $(BIN)/modicasd $(BIN)/modicas $(SEC_PEER)
+security-test: $(PKI_STAMP) $(BIN)/modicasd $(BIN)/modicas $(SEC_PEER) $(BIN)/modicas-console
 	@echo "== DDS Security: authentication, access control, the host-id binding =="
 	bash tests/security/run.sh $(BIN) $(PKI_DIR) $(BUILD)/security-test
 

@@ -4,7 +4,7 @@
 #
 #   tests/security/run.sh BIN_DIR PKI_DIR OUT_DIR
 #
-# BIN_DIR has modicasd, modicas and sec_peer; PKI_DIR is what make pki
+# BIN_DIR has modicasd, modicas, modicas-console and sec_peer; PKI_DIR is what make pki
 # wrote; OUT_DIR gets the logs (emptied first). Over loopback only
 # (config/cyclonedds-loopback.xml), DDS domain 133 (SEC_DOMAIN), a partition
 # of this run's own. Needs python3 with cyclonedds==11.0.1 (the current-
@@ -133,6 +133,31 @@ check "operator: START, UNLOCK, PTP --wait, STOP" test $ok = 1
 "${O[@]}" --json get joints > "$OUT/joints.json" 2>> "$OUT/proc.out"
 check "  ... the arm reached the PTP goal (joint 2 at 30 deg)" \
   python3 -c "import json,sys; q=json.load(open(sys.argv[1]))['q_deg']; sys.exit(0 if abs(q[1]-30)<0.05 and abs(q[2]-90)<0.05 else 1)" "$OUT/joints.json"
+echo "-- the operator console is one host identity (issue 10: modicas-console --security)"
+"$BIN/modicas-console" "${D[@]}" --http 127.0.0.1:0 --xml 127.0.0.1:0 --connect-timeout 2 \
+  > "$OUT/console_plain.out" 2> "$OUT/console_plain.err"
+check "console without --security: no target (exit 3)" test $? = 3
+"$BIN/modicas-console" "${D[@]}" --security "$PKI/operator" --http 127.0.0.1:0 --xml 127.0.0.1:0 \
+  --connect-timeout 30 > "$OUT/console.out" 2> "$OUT/console.err" &
+CPID=$!
+url=
+for _ in $(seq 1 300); do
+  url=$(grep -m1 '^http://' "$OUT/console.out" 2>/dev/null); [[ -n "$url" ]] && break; sleep 0.1
+done
+check "console with the operator's keystore: prints its URL" test -n "$url"
+/usr/bin/python3 - "$url" > "$OUT/console_ws.json" 2> "$OUT/console_ws.err" <<'PY'
+import json, sys, time, websocket
+ws = websocket.create_connection(sys.argv[1].split('?')[0].replace('http://', 'ws://') + 'ws', timeout=10)
+end = time.time() + 20
+while time.time() < end:
+    m = json.loads(ws.recv())
+    if m.get('type') == 'status' and m.get('state') not in (None, '?'):
+        print(json.dumps({'state': m['state'], 'dds': bool(m.get('link', {}).get('dds'))}))
+        break
+PY
+check "  ... its page's status shows the secured target's state (WAIT) over DDS Security" \
+  test "$(jget "$OUT/console_ws.json" 'state')" = WAIT
+kill "$CPID" 2>/dev/null; wait "$CPID" 2>/dev/null
 "${O[@]}" exit >> "$OUT/proc.out" 2>&1
 stop_target
 check "target ended with EXIT (exit 0): no peer crashed or stalled it" test "$RC" = 0
