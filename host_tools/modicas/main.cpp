@@ -1184,9 +1184,19 @@ int main(int argc, char **argv) {
       return do_gvf(g, gvf_spec, wait);
     };
   });
-  auto *c_trk = app.add_subcommand("trk", "TRK: patient tracking, keep the tool-patient relation (docs/controllers.md)");
+  std::string trk_word;
+  auto *c_trk = app.add_subcommand(
+      "trk", "TRK: patient tracking, keep the tool-patient relation (docs/controllers.md);\n"
+             "  modicas trk [--wait]   start (--wait: until it ends: STOP, ABORT, a stop of its own)\n"
+             "  modicas trk stop       end it: ABORT (the arm ramps to zero and holds)");
+  c_trk->add_option("WHAT", trk_word, "stop: end the tracking")->check(CLI::IsMember({"stop"}));
   add_wait(c_trk);
-  c_trk->callback([&] { action = [&] { return send_named(g, "TRK", {}, wait); }; });
+  c_trk->callback([&] {
+    action = [&] {
+      if (trk_word == "stop") return send_named(g, "ABORT", {}, wait);
+      return send_named(g, "TRK", {}, wait);
+    };
+  });
 
   // monitor / record / run / mdl
   double mon_rate = 10, mon_duration = 0;

@@ -117,6 +117,13 @@ fi
 expect_rc 1 "--spec JSON (today's form) still reaches the target" "${M[@]}" --json gvf --spec '{}'
 grep -q '"code":"BAD_ARGUMENT"' "$OUT/out.txt" && pass "... which refuses the all-zero fixture (BAD_ARGUMENT)" ||
   fail "--spec '{}': $(cat "$OUT/out.txt")"
+# TRK from the command line (issue 11): without a registration the target
+# refuses it, with its reason; `trk stop` is ABORT
+expect_rc 2 "trk with an unknown word" "${M[@]}" trk bogus
+expect_rc 1 "trk without a registration: refused by the target" "${M[@]}" --json trk
+grep -q '"code":"NOT_AVAILABLE"' "$OUT/out.txt" && grep -q 'registration' "$OUT/out.txt" &&
+  pass "... NOT_AVAILABLE, naming the registration" || fail "trk: $(cat "$OUT/out.txt" "$OUT/err.txt")"
+expect_rc 0 "trk stop (ABORT)" "${M[@]}" trk stop
 expect_rc 0 "STOP" "${M[@]}" stop
 expect_rc 0 "EXIT" "${M[@]}" exit
 for _ in $(seq 100); do kill -0 "$target" 2> /dev/null || break; sleep 0.1; done
