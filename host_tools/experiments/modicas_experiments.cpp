@@ -13,6 +13,13 @@
 // Output (--out DIR, default build/experiments):
 //   results.json     the tables, the issue's key structure; 200 Hz at the top
 //                    level, 1 kHz under "at_1khz"
+//
+// With --can SPEC (issue 13 section 1) the same runs go over the CAN path:
+// HAL pa10_can on SPEC (IFACE,fd,multi_axis,lockstep) with pa10-sim's
+// MuJoCo backend as the plant, started per run (can_plant.hpp), the hand
+// sent to it each cycle; results.json then holds "at_1khz_canfd" (rate R:
+// "at_RHz_canfd"), to be merged into the direct runs' results.json
+// (scripts/experiments_report.py --merge).
 //   kd_sweep.json    5.9.1 (not part of the issue's structure)
 //   runs.json        one entry per run: setup, fixture, csv, metrics
 //   runs/<rate>/<name>.csv  telemetry decimated to 200 Hz for the plots
@@ -33,6 +40,7 @@
 #include <sys/stat.h>
 #include <vector>
 
+#include "can_plant.hpp"
 #include "hand_plant.hpp"
 
 extern "C" {
@@ -206,6 +214,9 @@ double singular_distance(const Kin &k, const double q0[6], const Eigen::Vector3d
 // (--dls-thesis L0,WT; the thesis does not print its values).
 double g_thesis_dls[2] = {3e-4, 0.03};
 
+// --can: the CAN path (empty spec: the plant in process)
+CanPlantSetup g_can;
+
 struct Experiment {
   std::string name;      // file name
   std::string section;   // "5.9.2.1"
@@ -237,6 +248,7 @@ struct Driver {
   Hand *hand;
   const Experiment *ex;
   RunOut *out;
+  CanPlant *can;  // the CAN path's plant, or nullptr: the plant in process
   bool done = false, exit_sent = false;
   double t_done = 0;
   double w[6] = {0};
@@ -271,14 +283,30 @@ void poll_hand(void *user, cpm *parser, double) {
       d->exit_sent = true;
     }
   }
-  hal_sim_set_hand(rt->hal, &h);
+  if (!d->can) {
+    hal_sim_set_hand(rt->hal, &h);
+  } else if (!d->can->send_hand(h.wrench, h.switch_pressed) && d->out->error.empty()) {
+    d->out->error = "could not send the hand to pa10-sim";
+  }
 }
 
 RunOut run_one(const Experiment &ex, double rate) {
   static std::unique_ptr<modicas_runtime> rt(new modicas_runtime);
   static std::unique_ptr<scenario> sc(new scenario);
   RunOut out;
-  const modicas_config cfg = hand_run_config(rate, ex.q0, ex.tcp);
+  modicas_config cfg = hand_run_config(rate, ex.q0, ex.tcp);
+  std::unique_ptr<CanPlant> can;
+  if (!g_can.spec.empty()) {
+    std::strncpy(cfg.hal, "pa10_can", sizeof(cfg.hal) - 1);
+    std::snprintf(cfg.can_iface, sizeof cfg.can_iface, "%s", g_can.spec.c_str());
+    CanPlantSetup cs = g_can;
+    std::memcpy(cs.q0, ex.q0, sizeof cs.q0);
+    cs.seed = cfg.seed;
+    cs.fts_noise = cfg.fts_noise_sigma;
+    can.reset(new CanPlant);
+    out.error = can->start(cs);
+    if (!out.error.empty()) return out;
+  }
   char line[2048];
   std::snprintf(line, sizeof line, "@0 INIT\n@1 START\n@2 UNLOCK\nt=%.3f %s\n", ex.t_gvf, ex.gvf.c_str());
   out.error = hand_run_open(rt.get(), sc.get(), cfg, line, ex.name.c_str());
@@ -288,7 +316,7 @@ RunOut run_one(const Experiment &ex, double rate) {
     rt->rob.p.dls.w_t = ex.dls_w_t;
   }
   Hand hand(ex.hand);
-  Driver drv{rt.get(), &hand, &ex, &out};
+  Driver drv{rt.get(), &hand, &ex, &out, can.get()};
   cpm parser;
   cpm_init(&parser, rt.get());
   exec_options eo{};
@@ -312,7 +340,9 @@ RunOut run_one(const Experiment &ex, double rate) {
     out.legs = hand.legs_done();
     out.stuck = hand.stuck_count();
   }
-  if (rt->faults) out.error = std::string("fault: ") + rt->fault_reason;
+  runtime_close(rt.get());
+  if (can) can->stop();
+  if (rt->faults && out.error.empty()) out.error = std::string("fault: ") + rt->fault_reason;
   for (const auto &a : out.acks)
     if (a.kind == ACK_CMD_FAIL && out.error.empty())
       out.error = std::string("CMD-FAIL ") + cmd_name(a.cmd) + ": " + a.reason;
@@ -722,11 +752,21 @@ void usage() {
       "\n"
       "  --out DIR      output directory (default build/experiments)\n"
       "  --only NAME    run only experiments whose name or section contains NAME\n"
-      "                 (e.g. t51, 5.9.3, adjoint)\n"
+      "                 (e.g. t51, 5.9.3, adjoint; several: t51,t62)\n"
       "  --rates LIST   control rates [Hz], comma-separated (default 200,1000)\n"
       "  --dls-thesis L0,WT  lambda0 [m^2] and w_t [m^3] of (6.34) for the run\n"
       "                 t62_dls_thesis (default 0.0003,0.03; docs/kinematics.md)\n"
-      "  --list         list the experiments and exit\n");
+      "  --can SPEC     on the CAN path: HAL pa10_can on SPEC (IFACE,fd,multi_axis,\n"
+      "                 lockstep), pa10-sim --backend mujoco --lockstep as the plant,\n"
+      "                 one per run; the tables go under \"at_1khz_canfd\" (rate R:\n"
+      "                 \"at_RHz_canfd\"), also for 200 Hz; needs a CAN interface\n"
+      "                 (vcan0 in the VM: make experiments-canfd)\n"
+      "  --pa10-sim PATH  the pa10-sim program (default: next to this program)\n"
+      "  --list         list the experiments and exit\n"
+      "\n"
+      "Exit codes: 0 every run finished without an error; 1 a run failed (a\n"
+      "fault, a refused command, pa10-sim did not start) or no IK solution for a\n"
+      "setup; 2 usage.\n");
 }
 
 }  // namespace
@@ -770,6 +810,10 @@ int main(int argc, char **argv) {
         std::fprintf(stderr, "modicas-experiments: --dls-thesis needs L0,WT (>= 0, > 0)\n");
         return 2;
       }
+    } else if (a == "--can") {
+      g_can.spec = next();
+    } else if (a == "--pa10-sim") {
+      g_can.pa10_sim = next();
     } else if (a == "--list") {
       list = true;
     } else {
@@ -786,9 +830,18 @@ int main(int argc, char **argv) {
   }
   std::vector<const Experiment *> xs;
   for (const auto &e : all)
-    if (only.empty() || e.name.find(only) != std::string::npos || e.section.find(only) != std::string::npos ||
-        e.variant.find(only) != std::string::npos)
+    if (only.empty()) {
       xs.push_back(&e);
+    } else {
+      std::stringstream ss(only);
+      std::string o;
+      while (std::getline(ss, o, ','))
+        if (!o.empty() && (e.name.find(o) != std::string::npos || e.section.find(o) != std::string::npos ||
+                           e.variant.find(o) != std::string::npos)) {
+          xs.push_back(&e);
+          break;
+        }
+    }
   if (list) {
     for (const auto *e : xs) std::printf("%-22s %-8s %-12s %s\n", e->name.c_str(), e->section.c_str(), e->variant.c_str(), e->gvf.c_str());
     return 0;
@@ -798,6 +851,21 @@ int main(int argc, char **argv) {
     return 2;
   }
   mkdirs(out_dir);
+  std::string key_suffix;
+  if (!g_can.spec.empty()) {
+    key_suffix = "_canfd";
+    g_can.dir = out_dir;
+    if (g_can.pa10_sim.empty()) {
+      char self[4096];
+      ssize_t n = readlink("/proc/self/exe", self, sizeof self - 1);
+      std::string d = n > 0 ? std::string(self, (size_t)n) : std::string(argv[0]);
+      g_can.pa10_sim = d.substr(0, d.rfind('/') + 1) + "pa10-sim";
+    }
+  }
+  auto rate_key = [&](double rate) {
+    if (rate == 1000) return "at_1khz" + key_suffix;
+    return fmt("at_%dhz", (int)rate) + key_suffix;
+  };
   json results, kd, runs = json::array();
   int total = (int)(xs.size() * rates.size()), idx = 0, failures = 0;
   auto t_all = std::chrono::steady_clock::now();
@@ -811,7 +879,7 @@ int main(int argc, char **argv) {
   for (double rate : rates) {
     std::string rdir = fmt("runs/%d", (int)rate);
     mkdirs(out_dir + "/" + rdir);
-    json &res = rate == 200 ? results : results[rate == 1000 ? "at_1khz" : fmt("at_%dhz", (int)rate)];
+    json &res = rate == 200 && key_suffix.empty() ? results : results[rate_key(rate)];
     for (const auto *e : xs) {
       idx++;
       std::printf("[%d/%d] %s %-10s %-10s @%d Hz ... ", idx, total, e->section.c_str(), e->variant.c_str(),
@@ -835,7 +903,7 @@ int main(int argc, char **argv) {
       else
         mj = {{"mean_pos_mm", m.mean_pos}, {"mean_ori_deg", m.mean_ori}};
       if (e->table == "kd_sweep") {
-        json &kr = rate == 200 ? kd : kd[rate == 1000 ? "at_1khz" : fmt("at_%dhz", (int)rate)];
+        json &kr = rate == 200 && key_suffix.empty() ? kd : kd[rate_key(rate)];
         kr[e->variant] = {{"mean_pos_mm", m.mean_pos}, {"mean_ori_deg", m.mean_ori},
                           {"max_pos_mm", m.max_pos}, {"max_ori_deg", m.max_ori}};
       } else if (!e->sub.empty()) {
@@ -847,6 +915,7 @@ int main(int argc, char **argv) {
       for (int i = 0; i < 6; i++) q0.push_back(e->q0[i] / DEG);
       runs.push_back({{"name", e->name}, {"section", e->section}, {"table", e->table}, {"sub", e->sub},
                       {"variant", e->variant}, {"rate_hz", rate}, {"csv", csv}, {"gvf", e->gvf},
+                      {"path", g_can.spec.empty() ? "in-process MuJoCo plant" : "CAN " + g_can.spec + ", pa10-sim MuJoCo"},
                       {"q0_deg", q0}, {"tcp", {e->tcp[0] * 1e3, e->tcp[1] * 1e3, e->tcp[2] * 1e3, e->tcp[3] / DEG, e->tcp[4] / DEG, e->tcp[5] / DEG}},
                       {"fixture", e->fixture}, {"t_gvf", e->t_gvf}, {"t_release", r.t_release},
                       {"legs", r.legs}, {"legs_planned", e->hand.legs}, {"stuck_reversals", r.stuck},

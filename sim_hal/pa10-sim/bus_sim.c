@@ -140,6 +140,7 @@ int bus_sim_open(bus_sim *b, const bus_sim_options *o, const fi_event *ev, int n
     memcpy(ho.q0, o->q0, sizeof(ho.q0));
     ho.seed = o->seed;
     ho.model_path = o->model_path;
+    ho.fts_noise_sigma = o->fts_noise_sigma;
     int rc = hal_open(b->backend, &ho);
     if (rc != HAL_OK) {
         snprintf(err, errlen, "backend '%s': open failed: %s", b->backend->name, hal_strerror(rc));
@@ -295,6 +296,33 @@ static void apply_event(bus_sim *b, const fi_event *e, uint64_t now_ns)
     default:
         break;
     }
+}
+
+int bus_sim_apply_line(bus_sim *b, const char *line, uint64_t now_ns, char *err, size_t errlen)
+{
+    fi_event e;
+    int got = 0;
+    if (fi_parse_line(line, &e, &got, err, errlen) != 0)
+        return -1;
+    if (!got)
+        return 0;
+    if (e.at != 0.0) {
+        snprintf(err, errlen, "a control line applies at once: no 'at'");
+        return -1;
+    }
+    if (e.node == FI_NODE_DEV && !b->opt.multi_axis) {
+        snprintf(err, errlen, "'dev' needs the multi-axis profile");
+        return -1;
+    }
+    if (b->opt.multi_axis && e.node >= 0 && e.node < 6 &&
+        (e.kind == FI_HB_STOP || e.kind == FI_DROP_TPDO || e.kind == FI_DELAY_TPDO))
+        e.node = FI_NODE_DEV;
+    if (e.kind == FI_IDENTITY) {
+        snprintf(err, errlen, "identity holds from start-up on: --inject only");
+        return -1;
+    }
+    apply_event(b, &e, now_ns);
+    return 0;
 }
 
 /* A TPDO on its way out: silent, lost, delayed or sent. */

@@ -60,6 +60,7 @@ typedef struct {
                                       one device, node 1 (maxis_node.h); needs fd_frames */
     int lockstep;
     double sync_timeout;           /* [s] wall clock, 0: none */
+    double fts_noise_sigma;        /* the plant's FT sensor noise [N] (hal_options), 0: none */
 } bus_sim_options;
 
 typedef struct {
@@ -117,6 +118,12 @@ int bus_sim_open(bus_sim *b, const bus_sim_options *o, const fi_event *ev, int n
 void bus_sim_close(bus_sim *b);
 /* One frame from the bus at wall-clock time now_ns. */
 void bus_sim_rx(bus_sim *b, const can_msg *m, uint64_t now_ns);
+/* One control line (pa10-sim --control): the --inject syntax of faults.h
+ * without 'at', applied now, before the next frame (the hand's wrench and
+ * the switches of the experiments on the CAN path, docs/experiments.md).
+ * Blank and comment lines do nothing. 0, or -1 with a message (a bad line, or
+ * one with 'at'). */
+int bus_sim_apply_line(bus_sim *b, const char *line, uint64_t now_ns, char *err, size_t errlen);
 /* Wall-clock timers. */
 void bus_sim_tick(bus_sim *b, uint64_t now_ns);
 /* The next frame to send: 1, or 0 when none is waiting. */

@@ -6,11 +6,16 @@
  *   pa10-sim --can IFACE [--backend ideal|mujoco] [--fd [--multi-axis]] [--lockstep]
  *            [--inject 'LINE']... [--inject-file FILE] [--q0 DEG,..x6]
  *            [--sync-timeout S] [--priority N] [--ready FILE] [-v]
+ *            [--control PATH] [--fts-noise SIGMA] [--seed N]
  *
  * main() reads top to bottom: usage, parse, open the plant and the nodes,
  * open the socket, loop (wait for a frame or a timer, hand frames to the
  * bus, send what the nodes answer), close. See bus_sim.h for the timing and
- * faults.h for the fault injection lines.
+ * faults.h for the fault injection lines. --control PATH binds a local
+ * (AF_UNIX) datagram socket: each datagram holds lines of the --inject
+ * syntax without 'at', applied before the next CAN frame is handled, so a
+ * peer that sends its line before the SYNC of a cycle has it applied in that
+ * cycle's step, deterministically (modicas-experiments --can: the hand).
  *
  * Exit codes: 0 stopped by SIGINT/SIGTERM; 1 a system call failed; 2 usage.
  */
@@ -21,7 +26,10 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/socket.h>
+#include <sys/un.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "bus_sim.h"
 #include "can_io.h"
@@ -59,6 +67,10 @@ static void usage(FILE *out)
             "  --inject-file FILE   faults, one per line (see sim_hal/pa10-sim/faults.h)\n"
             "  --q0 A,B,C,D,E,F     initial joint angles [deg] (default 0,30,90,0,60,0)\n"
             "  --seed N             plant noise seed\n"
+            "  --fts-noise SIGMA    the plant's FT sensor noise, 1 sigma [N] (default 0)\n"
+            "  --control PATH       a local datagram socket (AF_UNIX) at PATH: each\n"
+            "                       datagram is fault lines without 'at', applied at\n"
+            "                       once (e.g. 'hand 1 0 0 0 0 0', 'switch 3')\n"
             "  --priority N         SCHED_FIFO priority (default: normal scheduling)\n"
             "  --ready FILE         create FILE once the nodes are on the bus\n"
             "  -v, --verbose        one line per injected fault and drive event\n"
@@ -103,6 +115,54 @@ static int parse_q0(const char *s, double q0[6])
     return *end == '\0' ? 0 : -1;
 }
 
+/* The --control socket: a bound AF_UNIX datagram socket, non-blocking. */
+static int control_open(const char *path, char *err, size_t errlen)
+{
+    struct sockaddr_un a;
+    memset(&a, 0, sizeof(a));
+    a.sun_family = AF_UNIX;
+    if (strlen(path) >= sizeof(a.sun_path)) {
+        snprintf(err, errlen, "--control: path longer than %zu bytes", sizeof(a.sun_path) - 1);
+        return -1;
+    }
+    strcpy(a.sun_path, path);
+    int fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+    if (fd < 0) {
+        snprintf(err, errlen, "--control: socket: %s", strerror(errno));
+        return -1;
+    }
+    unlink(path);
+    if (bind(fd, (struct sockaddr *)&a, sizeof(a)) != 0) {
+        snprintf(err, errlen, "--control %s: bind: %s", path, strerror(errno));
+        close(fd);
+        return -1;
+    }
+    return fd;
+}
+
+/* Applies every datagram waiting on the control socket; returns the number
+ * of bad lines (each reported on stderr). */
+static int control_drain(int fd, bus_sim *b, uint64_t now)
+{
+    char buf[4096];
+    int bad = 0;
+    for (;;) {
+        ssize_t n = recv(fd, buf, sizeof(buf) - 1, 0);
+        if (n < 0)
+            break;
+        buf[n] = '\0';
+        char *save = NULL;
+        for (char *line = strtok_r(buf, "\n", &save); line; line = strtok_r(NULL, "\n", &save)) {
+            char err[256];
+            if (bus_sim_apply_line(b, line, now, err, sizeof(err)) != 0) {
+                fprintf(stderr, "pa10-sim: --control '%s': %s\n", line, err);
+                bad++;
+            }
+        }
+    }
+    return bad;
+}
+
 static bus_sim sim;
 static fi_event events[FI_MAX];
 
@@ -120,13 +180,15 @@ int main(int argc, char **argv)
         { "inject-file", required_argument, 0, 'I' },
         { "q0", required_argument, 0, 'q' },
         { "seed", required_argument, 0, 'S' },
+        { "fts-noise", required_argument, 0, 'N' },
+        { "control", required_argument, 0, 'C' },
         { "priority", required_argument, 0, 'p' },
         { "ready", required_argument, 0, 'r' },
         { "verbose", no_argument, 0, 'v' },
         { "help", no_argument, 0, 'h' },
         { 0, 0, 0, 0 },
     };
-    const char *iface = NULL, *ready = NULL;
+    const char *iface = NULL, *ready = NULL, *control = NULL;
     bus_sim_options o;
     memset(&o, 0, sizeof(o));
     o.backend = "ideal";
@@ -180,6 +242,14 @@ int main(int argc, char **argv)
             }
             break;
         case 'S': o.seed = strtoull(optarg, NULL, 0); break;
+        case 'N':
+            o.fts_noise_sigma = strtod(optarg, &end);
+            if (end == optarg || *end || !(o.fts_noise_sigma >= 0)) {
+                fprintf(stderr, "pa10-sim: --fts-noise: '%s' is not a sigma >= 0 [N]\n", optarg);
+                return 2;
+            }
+            break;
+        case 'C': control = optarg; break;
         case 'p': priority = atoi(optarg); break;
         case 'r': ready = optarg; break;
         case 'v': verbose = 1; break;
@@ -222,6 +292,13 @@ int main(int argc, char **argv)
             bus_sim_close(&sim);
             return 1;
         }
+    }
+    int ctl = -1;
+    if (control && (ctl = control_open(control, err, sizeof(err))) < 0) {
+        fprintf(stderr, "pa10-sim: %s\n", err);
+        can_port_close(&port);
+        bus_sim_close(&sim);
+        return 1;
     }
     if (priority > 0) {
         struct sched_param sp = { .sched_priority = priority };
@@ -268,8 +345,14 @@ int main(int argc, char **argv)
         while (bus_sim_pop(&sim, &m))
             if (can_port_send(&port, &m) != 0)
                 send_errors++;
-        while ((r = can_port_recv(&port, &m)) > 0)
+        /* control lines sent before a frame are applied before it */
+        if (ctl >= 0)
+            control_drain(ctl, &sim, now_ns());
+        while ((r = can_port_recv(&port, &m)) > 0) {
+            if (ctl >= 0 && m.id == CANP_COB_SYNC && !(m.flags & CAN_MSG_ERR))
+                control_drain(ctl, &sim, now_ns());
             bus_sim_rx(&sim, &m, now_ns());
+        }
         if (r < 0 && r != -EINTR) {
             fprintf(stderr, "pa10-sim: recv: %s\n", strerror(-r));
             rc = 1;
@@ -291,6 +374,10 @@ int main(int argc, char **argv)
             (unsigned long long)s->emcys, (unsigned long long)s->sdos,
             (unsigned long long)s->heartbeats, (unsigned long long)s->error_frames,
             (unsigned long long)send_errors, s->plant_errors ? ", PLANT ERRORS" : "");
+    if (ctl >= 0) {
+        close(ctl);
+        unlink(control);
+    }
     can_port_close(&port);
     bus_sim_close(&sim);
     return rc;

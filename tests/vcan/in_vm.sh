@@ -4,7 +4,7 @@
 # (tests/vcan/bench.sh), writes OUT/status ("PASS n" or "FAIL ...") and
 # exits non-zero on any failure. Everything it prints also goes to OUT/log.
 #
-#   in_vm.sh test|bench ROOT BUILD OUT
+#   in_vm.sh test|bench|experiments ROOT BUILD OUT
 set -u
 mode=$1 root=$2 build=$3 out=$4
 cd "$root" || exit 1
@@ -22,4 +22,5 @@ source tests/vcan/kvaser.sh
 case "$mode" in
   test) source tests/vcan/cases.sh; vcan_finish ;;
   bench) source tests/vcan/bench.sh ;;
+  experiments) source tests/vcan/experiments.sh ;;
 esac

@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # run_vm.sh - boots a Debian kernel with virtme-ng (TCG, no KVM), runs the
-# vcan tests (MODE test) or the CAN benchmark (MODE bench) inside it, and
+# vcan tests (MODE test), the CAN benchmark (MODE bench) or the thesis's
+# experiments on the CAN path (MODE experiments: tests/vcan/experiments.sh,
+# docs/experiments.md "On the CAN path") inside it, and
 # brings the result back: the VM's exit status AND a status file written by
 # the VM into a shared directory must both say PASS.
 #
-#   bash tests/vcan/run_vm.sh test|bench BUILD_DIR
+#   bash tests/vcan/run_vm.sh test|bench|experiments BUILD_DIR
 #   VCAN_CASES='ptp_lockstep fault_emcy' bash tests/vcan/run_vm.sh test build
 #
 # Results: BUILD_DIR/vcan-MODE/ (log, status, cases/NAME/ with the
@@ -15,8 +17,8 @@ set -uo pipefail
 mode=${1:-}
 build=${2:-build}
 case "$mode" in
-  test|bench) ;;
-  *) echo "usage: run_vm.sh test|bench BUILD_DIR" >&2; exit 2 ;;
+  test|bench|experiments) ;;
+  *) echo "usage: run_vm.sh test|bench|experiments BUILD_DIR" >&2; exit 2 ;;
 esac
 root=$(pwd)
 build=$(realpath "$build")
@@ -40,6 +42,7 @@ fi
 case "$mode" in
   test) needed="modicasd pa10-sim modicas" ;;
   bench) needed="modicasd pa10-sim can_load can_sync_sender" ;;
+  experiments) needed="modicas-experiments pa10-sim" ;;
 esac
 for p in $needed; do
   if [ ! -x "$build/bin/$p" ]; then
@@ -62,7 +65,7 @@ if [ "$mode" = test ]; then
 fi
 timeout "${VCAN_VM_TIMEOUT:-900}" vng --run "$kernel" --disable-kvm --memory 1G --cpus 2 \
   --rwdir="$out" "${qemu_can[@]}" \
-  --exec "VCAN_CASES='${VCAN_CASES:-}' bash $root/tests/vcan/in_vm.sh $mode $root $build $out" 2>&1 | cat
+  --exec "VCAN_CASES='${VCAN_CASES:-}' EXP_CANFD_ONLY='${EXP_CANFD_ONLY:-}' bash $root/tests/vcan/in_vm.sh $mode $root $build $out" 2>&1 | cat
 rc=${PIPESTATUS[0]}
 t1=$(date +%s)
 status=$(cat "$out/status" 2>/dev/null || true)
