@@ -22,7 +22,7 @@ FUZZ_TIME  ?= 60
 FUZZ_S     ?= 120
 FUZZ_FLAGS := -std=c11 -Wall -Wextra -Werror -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all \
               -fno-omit-frame-pointer -D_GNU_SOURCE -Ifirmware -Ifirmware/kin -Ihal/include -Ihal -Iproto -Isim_hal
-FUZZ_NAMES := proto can_frames can_master scenario config
+FUZZ_NAMES := proto can_frames can_master can_maxis scenario config
 
 FUZZ_KIN        := firmware/kin/kin_quat.c firmware/kin/kin_math.c
 FUZZ_SRC_proto  := proto/proto.c proto/proto_names.c firmware/comm/cpm_wire.c firmware/core/command.c $(FUZZ_KIN)
@@ -36,6 +36,8 @@ FUZZ_SRC_can_master := $(FUZZ_CAN) hal/hal.c hal/hal_registry.c hal/hal_path.c h
                    $(filter-out sim_hal/pa10-sim/main.c,$(wildcard sim_hal/pa10-sim/*.c)) \
                    $(wildcard firmware/kin/*.c)
 FUZZ_DEP_can_master := hal/pa10_can.c
+# pa10-sim's multi-axis device (maxis_node.c) on the same bus and plant
+FUZZ_SRC_can_maxis := $(FUZZ_SRC_can_master)
 FUZZ_SRC_scenario := firmware/core/scenario.c proto/proto.c proto/proto_names.c proto/proto_text.c \
                    firmware/comm/cpm_wire.c firmware/core/command.c \
                    firmware/vf/vf_spec.c firmware/vf/vf_spline.c firmware/control/ctl_params.c $(wildcard firmware/kin/*.c)

@@ -752,7 +752,7 @@ void usage() {
       "\n"
       "  --out DIR      output directory (default build/experiments)\n"
       "  --only NAME    run only experiments whose name or section contains NAME\n"
-      "                 (e.g. t51, 5.9.3, adjoint; several: t51,t62)\n"
+      "                 (e.g. t51, 5.9.3, adjoint; several: t51,t62; =NAME: that run only)\n"
       "  --rates LIST   control rates [Hz], comma-separated (default 200,1000)\n"
       "  --dls-thesis L0,WT  lambda0 [m^2] and w_t [m^3] of (6.34) for the run\n"
       "                 t62_dls_thesis (default 0.0003,0.03; docs/kinematics.md)\n"
@@ -836,8 +836,10 @@ int main(int argc, char **argv) {
       std::stringstream ss(only);
       std::string o;
       while (std::getline(ss, o, ','))
-        if (!o.empty() && (e.name.find(o) != std::string::npos || e.section.find(o) != std::string::npos ||
-                           e.variant.find(o) != std::string::npos)) {
+        if (o.size() > 1 && o[0] == '=' ? e.name == o.substr(1)
+                                        : !o.empty() && (e.name.find(o) != std::string::npos ||
+                                                         e.section.find(o) != std::string::npos ||
+                                                         e.variant.find(o) != std::string::npos)) {
           xs.push_back(&e);
           break;
         }
@@ -925,6 +927,14 @@ int main(int argc, char **argv) {
                                    {"max_ori_deg", m.max_ori}, {"travel", m.travel}, {"mean_speed_mm_s", m.v_mean}, {"samples", m.n}}},
                       {"wrist", e->section.rfind("6.5", 0) == 0 ? wrist : json()}});
       rows.push_back({e->name, e->section, e->variant, rate, m, r.error});
+      // on the CAN path (a slow VM, a run may not finish in time) the tables
+      // so far after every run
+      if (!key_suffix.empty()) {
+        std::ofstream f(out_dir + "/results.json");
+        f << results.dump(2) << "\n";
+        std::ofstream g(out_dir + "/runs.json");
+        g << json{{"runs", runs}}.dump(2) << "\n";
+      }
     }
   }
   double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_all).count();

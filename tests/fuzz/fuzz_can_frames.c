@@ -16,6 +16,12 @@
  *   6  raw socket frame    can_port_recv (recv returns the input, any size),
  *                          then can_port_send of what it produced
  *   7  NMT / heartbeat / SYNC frames built from the input
+ *   8  multi-axis RPDO     canp_unpack_maxis_rx / canp_pack_maxis_rx (32 bytes:
+ *                          axis k at 5k: controlword, INTEGER24 target velocity;
+ *                          byte 30 servo-ON and brake bits, byte 31 counter)
+ *   9  multi-axis TPDO     the 48-byte TPDO as six 8-byte axis payloads
+ *                          (canp_unpack_drive_tx at 8k), the device's EMCY
+ *                          (byte 4 the axis) and its objects at +k x 0x800
  * Besides not crashing: every decoder accepts exactly the lengths its
  * contract names, fields read back as an independent little-endian read of
  * the bytes says, and what it accepts re-encodes to the same bytes.
@@ -372,6 +378,90 @@ static void fuzz_recv(const uint8_t *d, size_t n)
         CHECK((g.flags & CANFD_BRS) == (f.flags & CANFD_BRS));
 }
 
+/* INTEGER24, sign-extended here by arithmetic (not by bit masks). */
+static int32_t i24(const uint8_t *p)
+{
+    int32_t u = (int32_t)le(p, 3);
+    return u >= 0x800000 ? u - 0x1000000 : u;
+}
+
+static void fuzz_maxis_rx(const uint8_t *d, size_t n)
+{
+    canp_drive_rx rx[6];
+    int rc = canp_unpack_maxis_rx(d, (unsigned)n, rx);
+    CHECK((rc == 0) == (n >= CANP_MAXIS_RPDO_LEN));
+    if (rc != 0) {
+        canp_drive_rx zero[6];
+        memset(zero, 0, sizeof(zero));
+        CHECK(memcmp(rx, zero, sizeof(rx)) == 0);
+        return;
+    }
+    for (int k = 0; k < 6; k++) {
+        CHECK(rx[k].controlword == le(d + 5 * k, 2));
+        CHECK(rx[k].target_velocity == i24(d + 5 * k + 2));
+        CHECK(rx[k].target_velocity >= -0x800000 && rx[k].target_velocity <= 0x7FFFFF);
+        /* every axis has the device's servo-ON bit and counter, its own brake bit */
+        CHECK(!!(rx[k].pa10 & CANP_PA10_SERVO_ON) == !!(d[30] & 1));
+        CHECK(!!(rx[k].pa10 & CANP_PA10_BRAKE_RELEASE) == !!(d[30] & (2u << k)));
+        CHECK((rx[k].pa10 & ~(CANP_PA10_SERVO_ON | CANP_PA10_BRAKE_RELEASE)) == 0);
+        CHECK(rx[k].counter == d[31]);
+    }
+    /* re-encoded: the same bytes, except bit 7 of the command byte (no axis
+     * 7) and -2^23, which the packer saturates to -(2^23 - 1) */
+    uint8_t out[32];
+    canp_pack_maxis_rx(rx, out);
+    for (int k = 0; k < 6; k++) {
+        CHECK(le(out + 5 * k, 2) == le(d + 5 * k, 2));
+        int32_t v = i24(d + 5 * k + 2);
+        CHECK(i24(out + 5 * k + 2) == (v == -0x800000 ? -0x7FFFFF : v));
+    }
+    CHECK(out[30] == (d[30] & 0x7F) && out[31] == d[31]);
+    /* the packer saturates what does not fit in 24 bits */
+    canp_drive_rx big[6];
+    memcpy(big, rx, sizeof(big));
+    for (int k = 0; k < 6; k++)
+        big[k].target_velocity = (int32_t)le(d + 4 * k, 4);
+    canp_pack_maxis_rx(big, out);
+    for (int k = 0; k < 6; k++) {
+        int64_t v = big[k].target_velocity;
+        int64_t want = v > 0x7FFFFF ? 0x7FFFFF : (v < -0x7FFFFF ? -0x7FFFFF : v);
+        CHECK(i24(out + 5 * k + 2) == want);
+    }
+}
+
+static void fuzz_maxis_tx(const uint8_t *d, size_t n)
+{
+    /* the device's TPDO: six axis payloads, each what a drive's TPDO is */
+    if (n >= 48) {
+        for (int k = 0; k < 6; k++) {
+            canp_drive_tx tx;
+            CHECK(canp_unpack_drive_tx(d + 8 * k, 8, &tx) == 0);
+            CHECK(tx.statusword == le(d + 8 * k, 2));
+            CHECK((uint32_t)tx.position == le(d + 8 * k + 2, 4));
+            CHECK((uint16_t)tx.velocity == le(d + 8 * k + 6, 2));
+        }
+    }
+    if (n < 4)
+        return;
+    /* axis k's objects at +k x 0x800: distinct for k = 0..7 and inside 16 bits
+     * for the CiA 402 range (0x6000..0x67FF) */
+    uint16_t idx = (uint16_t)(0x6000u + (le(d, 2) % 0x800u));
+    for (int k = 0; k < 8; k++) {
+        CHECK(CANP_AXIS_OBJ(idx, k) == idx + 0x800u * (unsigned)k);
+        if (k > 0)
+            CHECK(CANP_AXIS_OBJ(idx, k) != CANP_AXIS_OBJ(idx, k - 1));
+    }
+    /* the device's EMCY: the master's line names the axis it faults */
+    can_msg m;
+    uint8_t axis = (uint8_t)(d[2] % 7);
+    canp_emcy_msg(CANP_NODE_MAXIS, (uint16_t)(le(d, 2) | 1), d[3], 0, &m);
+    m.data[CANP_EMCY_AXIS_BYTE] = axis;
+    uint16_t code;
+    uint8_t reg, detail;
+    CHECK(canp_parse_emcy(&m, &code, &reg, &detail) == 0);
+    CHECK(code == (uint16_t)(le(d, 2) | 1) && m.data[CANP_EMCY_AXIS_BYTE] == axis);
+}
+
 static void fuzz_nmt_hb_sync(const uint8_t *d, size_t n)
 {
     if (n < 3)
@@ -396,7 +486,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         return 0;
     const uint8_t *d = data + 1;
     size_t n = size - 1;
-    switch (data[0] % 8) {
+    switch (data[0] % 10) {
     case 0: fuzz_drive_rx(d, n); break;
     case 1: fuzz_drive_tx(d, n); break;
     case 2: fuzz_fts(d, n); break;
@@ -407,7 +497,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     case 4: fuzz_emcy(d, n); break;
     case 5: fuzz_error_frame(d, n); break;
     case 6: fuzz_recv(d, n); break;
-    default: fuzz_nmt_hb_sync(d, n); break;
+    case 7: fuzz_nmt_hb_sync(d, n); break;
+    case 8: fuzz_maxis_rx(d, n); break;
+    default: fuzz_maxis_tx(d, n); break;
     }
     return 0;
 }

@@ -11,9 +11,13 @@
  * hal/pa10_can.c is #included: its one data block (pa10_state) is what the
  * harness snapshots. Once, at start-up, the master is opened for real
  * against pa10-sim's virtual drives and FT node (sim_hal/pa10-sim/bus_sim,
- * the `ideal` plant) over a fake system-call table, classic CAN and CAN FD;
- * each input then starts from one of the two snapshots (first byte, bit 0),
- * and the fuzzer is the only peer on the bus. The rest of the input is
+ * the `ideal` plant) over a fake system-call table, in three profiles:
+ * classic CAN, CAN FD per joint, and the multi-axis CAN FD profile (one
+ * device, node 1: its 32-byte RPDO 0x201, its 48-byte TPDO 0x181 with six
+ * per-axis payloads, one heartbeat for all axes, EMCY naming the axis in
+ * byte 4); each input then starts from one of the three snapshots (first
+ * byte: bit 1 set multi-axis, else bit 0 CAN FD per joint / classic), and
+ * the fuzzer is the only peer on the bus. The rest of the input is
  * records:
  *   [h & 3 = 0|1] [id lo] [id hi] [len] [len data bytes]   a received frame
  *        h bit 2 error frame, bit 3 remote, bit 4 extended id, bit 5 FD
@@ -27,8 +31,13 @@
  * Besides not crashing, after every cycle:
  *   - a drive's position and velocity are those of the last fresh TPDO the
  *     socket delivered (a standard data frame 0x180 + node, >= 8 bytes,
- *     echoing the last SYNC), by a model of the profile kept here;
- *     nothing else moves them;
+ *     echoing the last SYNC; multi-axis: 0x181 of exactly 48 bytes, axis k's
+ *     8 bytes at 8k, each fresh by its own echo), by a model of the profile
+ *     kept here; nothing else moves them;
+ *   - an EMCY (code != 0) of a drive's node (multi-axis: of the device,
+ *     naming axis k in byte 4, or 0 / out of range: every axis) latches that
+ *     drive in the read that receives it, if nothing was latched before and
+ *     the bus is on; a drive is latched "EMCY" only after such an EMCY;
  *   - every value is finite; read is HAL_EIO exactly when the bus is off;
  *   - a node whose last heartbeat (by the model) is older than the consumer
  *     time is latched in that cycle, and only such a node as "heartbeat lost";
@@ -201,10 +210,11 @@ typedef struct {
     uint64_t now;
     hal_robot_state st;     /* what robot_read gave last (the model's start) */
 } snapshot;
-static snapshot snap[2];
+static snapshot snap[3];     /* classic, CAN FD per joint, multi-axis */
 
-static void start(int fd)
+static void start(int mode)
 {
+    int fd = mode >= 1;
     bus_sim_options o;
     memset(&o, 0, sizeof(o));
     o.backend = "ideal";
@@ -213,6 +223,7 @@ static void start(int fd)
         o.q0[i] = q0_deg[i] * M_PI / 180.0;
     o.seed = 1;
     o.fd_frames = fd;
+    o.multi_axis = mode == 2;
     o.lockstep = 1;
     char err[200];
     memset(&nodes, 0, sizeof(nodes));
@@ -224,24 +235,25 @@ static void start(int fd)
     hal_options ho;
     hal_options_default(&ho);
     ho.control_period = 0.004;
-    ho.can_iface = fd ? "fuzz0,fd" : "fuzz0";
+    ho.can_iface = mode == 2 ? "fuzz0,fd,multi_axis" : fd ? "fuzz0,fd" : "fuzz0";
     CHECK(pa10_open(&pa10_instance, &ho) == HAL_OK);
+    CHECK(pa10_state.spec.multi_axis == (mode == 2));
     /* one cycle with the nodes: the model starts from a read state */
-    CHECK(pa10_robot_read(&pa10_instance, &snap[fd].st) == HAL_OK);
-    snap[fd].d = pa10_state;
-    snap[fd].now = now_ns_v;
+    CHECK(pa10_robot_read(&pa10_instance, &snap[mode].st) == HAL_OK);
+    snap[mode].d = pa10_state;
+    snap[mode].now = now_ns_v;
 }
 
 /* Records `cycles` cycles of the real nodes' frames as an input of this
  * harness (seeds). */
-static void record_seed(const char *dir, const char *name, int fd, int cycles, uint8_t cmd)
+static void record_seed(const char *dir, const char *name, int mode, int cycles, uint8_t cmd)
 {
-    pa10_state = snap[fd].d;
-    now_ns_v = snap[fd].now;
+    pa10_state = snap[mode].d;
+    now_ns_v = snap[mode].now;
     to_nodes = 1;
     uint8_t buf[1 << 14];
     size_t n = 0;
-    buf[n++] = (uint8_t)fd;
+    buf[n++] = (uint8_t)mode;
     hal_robot_command c;
     memset(&c, 0, sizeof(c));
     c.servo_on = cmd & 1;
@@ -275,8 +287,14 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
     (void)argv;
     start(0);
     bus_sim_close(&nodes);
-    start(1);
+    start(2);
     const char *dir = getenv("FUZZ_CAN_MASTER_SEEDS");
+    if (dir) {
+        record_seed(dir, "maxis_servo_on", 2, 8, 0x7F);
+        record_seed(dir, "maxis_brakes_only", 2, 4, 0x14);
+    }
+    bus_sim_close(&nodes);
+    start(1);
     if (dir) {
         record_seed(dir, "fd_servo_on", 1, 8, 0x7F);
         bus_sim_close(&nodes);
@@ -308,13 +326,43 @@ typedef struct {
     uint64_t rx_total;
     int nlog;              /* log entries already checked */
     uint64_t hb_ns[7];     /* last heartbeat delivered: drives 0..5, FT 6 */
+    int maxis;             /* the multi-axis profile */
+    uint8_t emcy_now[6];   /* an EMCY named the drive in this read */
+    uint8_t emcy_ever[6];  /* ... in this input */
 } model;
 
-static int hb_index(uint32_t id)
+/* The node of a drive's frames: its own, or the multi-axis device (node 1)
+ * for every axis. -1: no drive's node in this profile. */
+static int drive_of_node(const model *md, uint32_t node)
 {
-    if (id >= CANP_COB_HEARTBEAT + 1 && id <= CANP_COB_HEARTBEAT + CANP_NUM_DRIVES)
-        return (int)(id - CANP_COB_HEARTBEAT - 1);
-    return id == CANP_COB_HEARTBEAT + CANP_NODE_FTS ? 6 : -1;
+    if (md->maxis)
+        return node == CANP_NODE_MAXIS ? 0 : -1;
+    return node >= 1 && node <= CANP_NUM_DRIVES ? (int)node - 1 : -1;
+}
+
+static void hb_seen(model *md, uint32_t id)
+{
+    uint32_t node = id - CANP_COB_HEARTBEAT;
+    if (id < CANP_COB_HEARTBEAT || node > 0x7F)
+        return;
+    if (node == CANP_NODE_FTS) {
+        md->hb_ns[6] = now_ns_v;
+        return;
+    }
+    int j = drive_of_node(md, node);
+    if (j < 0)
+        return;
+    for (int k = 0; k < (md->maxis ? CANP_NUM_DRIVES : 1); k++)
+        md->hb_ns[j + k] = now_ns_v; /* the device's heartbeat is every axis's */
+}
+
+static void tpdo_slot(model *md, int j, const uint8_t *p)
+{
+    uint16_t sw = (uint16_t)le(p, 2);
+    if (md->sync == 0 || ((sw >> 14) & 3u) != (md->sync & 3u))
+        return;
+    md->q[j] = (double)(int32_t)le(p + 2, 4) * 1e-6;
+    md->qd[j] = (double)(int16_t)le(p + 6, 2) * 1e-3;
 }
 
 /* The frames the socket delivered during a read, by the profile's rules. */
@@ -331,17 +379,29 @@ static void model_apply(model *md)
         if (f->can_id & (CAN_ERR_FLAG | CAN_RTR_FLAG | CAN_EFF_FLAG))
             continue;
         uint32_t id = f->can_id & CAN_SFF_MASK;
-        int hb = hb_index(id);
-        if (hb >= 0 && f->len >= 1)
-            md->hb_ns[hb] = now_ns_v;
+        if ((id & 0x780u) == CANP_COB_HEARTBEAT && f->len >= 1)
+            hb_seen(md, id);
+        /* EMCY: 0x80 + node, at least 3 bytes, code (bytes 0-1) not 0 */
+        if (id > 0x80 && id < 0x100 && f->len >= 3 && le(f->data, 2) != 0) {
+            int j = drive_of_node(md, id - 0x80);
+            if (j >= 0 && !md->maxis) {
+                md->emcy_now[j] = md->emcy_ever[j] = 1;
+            } else if (j >= 0) {
+                unsigned axis = f->len > CANP_EMCY_AXIS_BYTE ? f->data[CANP_EMCY_AXIS_BYTE] : 0;
+                for (int k = 0; k < CANP_NUM_DRIVES; k++)
+                    if (axis == 0 || axis > CANP_NUM_DRIVES || axis == (unsigned)k + 1)
+                        md->emcy_now[k] = md->emcy_ever[k] = 1;
+            }
+        }
+        if (md->maxis) {
+            if (id == CANP_COB_TPDO1 + CANP_NODE_MAXIS && f->len == 8 * CANP_NUM_DRIVES)
+                for (int j = 0; j < CANP_NUM_DRIVES; j++)
+                    tpdo_slot(md, j, f->data + 8 * j);
+            continue;
+        }
         if (id < 0x181 || id > 0x186 || f->len < 8)
             continue;
-        uint16_t sw = (uint16_t)le(f->data, 2);
-        if (md->sync == 0 || ((sw >> 14) & 3u) != (md->sync & 3u))
-            continue;
-        int j = (int)(id - 0x181);
-        md->q[j] = (double)(int32_t)le(f->data + 2, 4) * 1e-6;
-        md->qd[j] = (double)(int16_t)le(f->data + 6, 2) * 1e-3;
+        tpdo_slot(md, (int)(id - 0x181), f->data);
     }
 }
 
@@ -356,12 +416,25 @@ static void check_sent(const hal_robot_command *c, int fd, int rc, model *md)
             syncs++;
             continue;
         }
-        int group = fd && m->id == CANP_COB_RPDO_GROUP;
-        CHECK(group || (m->id >= 0x201 && m->id <= 0x206 && m->len == 8));
-        for (int k = 0; k < (group ? 6 : 1); k++) {
-            int j = group ? k : (int)m->id - 0x201;
+        int group = fd && !md->maxis && m->id == CANP_COB_RPDO_GROUP;
+        int dev = md->maxis && m->id == CANP_COB_RPDO1 + CANP_NODE_MAXIS && m->len == CANP_MAXIS_RPDO_LEN;
+        CHECK(group || dev || (!md->maxis && m->id >= 0x201 && m->id <= 0x206 && m->len == 8));
+        canp_drive_rx rxs[6];
+        if (dev) {
+            CHECK(canp_unpack_maxis_rx(m->data, m->len, rxs) == 0);
+            /* the command byte by hand: servo-ON bit 0, axis k's brake bit 1 + k */
+            CHECK(!!(m->data[30] & 1) == !!c->servo_on);
+            for (int j = 0; j < 6; j++)
+                CHECK(!!(m->data[30] & (2u << j)) == !!c->brake_release[j]);
+            CHECK(!(m->data[30] & 0x80));
+        }
+        for (int k = 0; k < (group || dev ? 6 : 1); k++) {
+            int j = group || dev ? k : (int)m->id - 0x201;
             canp_drive_rx rx;
-            CHECK(canp_unpack_drive_rx(m->data + 8 * k, 8, &rx) == 0);
+            if (dev)
+                rx = rxs[k];
+            else
+                CHECK(canp_unpack_drive_rx(m->data + 8 * k, 8, &rx) == 0);
             CHECK(!!(rx.pa10 & CANP_PA10_BRAKE_RELEASE) == !!c->brake_release[j]);
             if (!c->servo_on) {
                 CHECK(!(rx.pa10 & CANP_PA10_SERVO_ON));
@@ -379,6 +452,7 @@ static void check_sent(const hal_robot_command *c, int fd, int rc, model *md)
         return;
     }
     CHECK(syncs == 1 && rpdos == 6);
+    CHECK(n_sent == (fd ? 2 : 7));
 }
 
 static void cycle(model *md, uint8_t cb)
@@ -388,10 +462,18 @@ static void cycle(model *md, uint8_t cb)
     for (int k = 0; k < 7; k++)
         before[k] = (k < 6 ? pa10_state.drive[k] : pa10_state.fts).latch.cause;
     hal_robot_state st;
+    memset(md->emcy_now, 0, sizeof(md->emcy_now));
     int rc = pa10_robot_read(&pa10_instance, &st);
     CHECK(rc == HAL_OK || rc == HAL_EIO);
     CHECK((rc == HAL_EIO) == !!pa10_state.bus_off);
     model_apply(md);
+    for (int j = 0; j < 6; j++) {
+        const node_link *l = &pa10_state.drive[j];
+        if (rc == HAL_OK && before[j] == CANF_NONE && md->emcy_now[j])
+            CHECK(l->latch.cause != CANF_NONE);
+        if (before[j] == CANF_NONE && l->latch.cause == CANF_EMCY)
+            CHECK(md->emcy_ever[j]);
+    }
     CHECK(pa10_state.stats.rx_frames == md->rx_total);
     /* heartbeats: a node silent for longer than the consumer time is
      * latched in this cycle (unless an earlier cause is); a node that spoke
@@ -449,17 +531,18 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     if (size < 1 || size > 8192)
         return 0;
-    int fd = data[0] & 1;
-    pa10_state = snap[fd].d;
+    int mode = (data[0] & 2) ? 2 : (data[0] & 1);
+    pa10_state = snap[mode].d;
     pa10_state.port.sys = &fuzz_sys;
-    now_ns_v = snap[fd].now;
+    now_ns_v = snap[mode].now;
     to_nodes = 0;
     q_head = q_n = 0;
     model md;
     memset(&md, 0, sizeof(md));
+    md.maxis = mode == 2;
     for (int j = 0; j < 6; j++) {
-        md.q[j] = snap[fd].st.q[j];
-        md.qd[j] = snap[fd].st.qd[j];
+        md.q[j] = snap[mode].st.q[j];
+        md.qd[j] = snap[mode].st.qd[j];
     }
     md.sync = pa10_state.sync_counter;
     md.fts_seq = md.fts_seen = pa10_state.fts_seq_read;

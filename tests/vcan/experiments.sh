@@ -14,7 +14,7 @@
 EXP_DIR=/tmp/exp-canfd
 rm -rf "$EXP_DIR"
 mkdir -p "$EXP_DIR"
-exp_only=${EXP_CANFD_ONLY:-t51,t61,t62}
+exp_only=${EXP_CANFD_ONLY:-t51,=t62_dls}
 echo "experiments.sh: modicas-experiments --can vcan0,fd,multi_axis,lockstep --rates 1000 --only $exp_only"
 t0=$(date +%s)
 timeout "${EXP_CANFD_TIMEOUT:-2400}" "$build/bin/modicas-experiments" --can vcan0,fd,multi_axis,lockstep \

@@ -65,3 +65,19 @@ put("raw_rtr", 6, can_frame(0x40000183, []))
 # 7 NMT start all, heartbeat operational, SYNC 7
 put("nmt_start", 7, [0x01, 0x00, 0x05])
 put("nmt_reset", 7, [0x81, 0x10, 0x7F])
+
+
+# 8 multi-axis RPDO (32 bytes): enable operation on every axis, set points
+# with both signs and the INTEGER24 ends, servo-ON + all brakes, counter 9
+def maxis_rpdo(vels, cmd=0x7F, counter=9):
+    b = b""
+    for v in vels:
+        b += struct.pack("<H", 0x000F) + struct.pack("<i", v)[:3]
+    return b + bytes([cmd, counter])
+
+
+put("maxis_rpdo", 8, maxis_rpdo([1000, -1000, 8388607, -8388607, -8388608, 0]))
+put("maxis_rpdo_brakes", 8, maxis_rpdo([0] * 6, cmd=0x0A, counter=240))
+put("maxis_rpdo_short", 8, maxis_rpdo([0] * 6)[:31])
+# 9 multi-axis TPDO (48 bytes): six axis payloads, operation enabled, echo 1
+put("maxis_tpdo", 9, b"".join(struct.pack("<Hih", 0x0127 | (1 << 14), 100000 * k, -10 * k) for k in range(6)))
