@@ -51,6 +51,7 @@ extern "C" {
 #include "core/executive.h"
 #include "core/runtime.h"
 #include "core/scenario.h"
+#include "pa10_can.h"
 #include "kin/kin_ik.h"
 #include "kin/pa10_kin.h"
 }
@@ -216,6 +217,7 @@ double g_thesis_dls[2] = {3e-4, 0.03};
 
 // --can: the CAN path (empty spec: the plant in process)
 CanPlantSetup g_can;
+int g_can_attempts = 3;  // --can-attempts: a run that was not clean (a VM stall) is run again
 
 struct Experiment {
   std::string name;      // file name
@@ -241,6 +243,14 @@ struct RunOut {
   int legs = 0, stuck = 0;
   std::string error;
   double wall = 0, sim = 0;
+  // the CAN path: the master's statistics of the run (pa10_can_stats_get)
+  bool on_can = false;
+  pa10_can_stats can{};
+  int attempts = 1;
+  std::vector<std::string> failed_attempts;  // why an earlier attempt was not clean
+  // a lockstep wait that ran out (250 ms without the TPDOs: a stalled VM) lets
+  // the cycle go on with old feedback: not the deterministic CAN path
+  bool clean() const { return error.empty() && (!on_can || can.lockstep_timeouts == 0); }
 };
 
 struct Driver {
@@ -258,6 +268,13 @@ void poll_hand(void *user, cpm *parser, double) {
   Driver *d = static_cast<Driver *>(user);
   modicas_runtime *rt = d->rt;
   double t = rt->t;
+  // on the CAN path a fault (a VM stall that tripped the heartbeat consumer)
+  // ends the run at once: it is not a result and may be run again
+  if (d->can && rt->faults && !d->exit_sent) {
+    hand_run_exit(parser);
+    d->exit_sent = true;
+    return;
+  }
   if (t < d->ex->t_gvf || d->out->tel.empty()) return;
   const telemetry_sample &s = d->out->tel.back();
   d->out->adj.back() = rt->rob.ginfo.ik == CTL_IK_ADJOINT ? rt->rob.ginfo.adj_kind : -1;
@@ -339,6 +356,10 @@ RunOut run_one(const Experiment &ex, double rate) {
     out.t_release = rt->t;
     out.legs = hand.legs_done();
     out.stuck = hand.stuck_count();
+  }
+  if (can) {
+    out.on_can = true;
+    pa10_can_stats_get(&out.can);
   }
   runtime_close(rt.get());
   if (can) can->stop();
@@ -762,6 +783,9 @@ void usage() {
       "                 \"at_RHz_canfd\"), also for 200 Hz; needs a CAN interface\n"
       "                 (vcan0 in the VM: make experiments-canfd)\n"
       "  --pa10-sim PATH  the pa10-sim program (default: next to this program)\n"
+      "  --can-attempts N  on the CAN path, runs that were not clean (a fault, a\n"
+      "                 late TPDO, a lockstep wait that ran out: a stalled VM) are\n"
+      "                 run again, N attempts in all (default 3; runs.json says why)\n"
       "  --list         list the experiments and exit\n"
       "\n"
       "Exit codes: 0 every run finished without an error; 1 a run failed (a\n"
@@ -812,6 +836,12 @@ int main(int argc, char **argv) {
       }
     } else if (a == "--can") {
       g_can.spec = next();
+    } else if (a == "--can-attempts") {
+      g_can_attempts = std::atoi(next().c_str());
+      if (g_can_attempts < 1 || g_can_attempts > 10) {
+        std::fprintf(stderr, "modicas-experiments: --can-attempts needs 1..10\n");
+        return 2;
+      }
     } else if (a == "--pa10-sim") {
       g_can.pa10_sim = next();
     } else if (a == "--list") {
@@ -888,6 +918,24 @@ int main(int argc, char **argv) {
                   e->name.c_str(), (int)rate);
       std::fflush(stdout);
       RunOut r = run_one(*e, rate);
+      // on the CAN path in a TCG VM on a loaded machine a stall of the VM
+      // can trip the heartbeat consumer or outlast a lockstep wait: such a
+      // run is not the CAN path's result; it is run again (runs.json keeps why)
+      std::vector<std::string> why;
+      for (int a = 2; !key_suffix.empty() && !r.clean() && a <= g_can_attempts; a++) {
+        why.push_back(r.error.empty() ? fmt("%llu late TPDOs, %llu lockstep waits ran out",
+                                            (unsigned long long)r.can.tpdo_late,
+                                            (unsigned long long)r.can.lockstep_timeouts)
+                                      : r.error);
+        std::printf("not clean (%s), attempt %d ... ", why.back().c_str(), a);
+        std::fflush(stdout);
+        r = run_one(*e, rate);
+        r.attempts = a;
+      }
+      r.failed_attempts = why;
+      if (!key_suffix.empty() && r.error.empty() && !r.clean())
+        r.error = fmt("not clean: %llu late TPDOs, %llu lockstep waits ran out", (unsigned long long)r.can.tpdo_late,
+                      (unsigned long long)r.can.lockstep_timeouts);
       Metrics m = metrics(*e, r);
       std::printf("%.1f s sim, %.2f s wall: e_pos mean %.4f max %.4f mm, e_ori mean %.4f max %.4f deg%s%s\n",
                   r.sim, r.wall, m.mean_pos, m.max_pos, m.mean_ori, m.max_ori, r.error.empty() ? "" : "  ERROR: ",
@@ -926,6 +974,11 @@ int main(int argc, char **argv) {
                       {"metrics", {{"mean_pos_mm", m.mean_pos}, {"max_pos_mm", m.max_pos}, {"mean_ori_deg", m.mean_ori},
                                    {"max_ori_deg", m.max_ori}, {"travel", m.travel}, {"mean_speed_mm_s", m.v_mean}, {"samples", m.n}}},
                       {"wrist", e->section.rfind("6.5", 0) == 0 ? wrist : json()}});
+      if (r.on_can)
+        runs.back()["can"] = {{"cycles", r.can.cycles}, {"tx_frames", r.can.tx_frames}, {"rx_frames", r.can.rx_frames},
+                              {"tpdo_late", r.can.tpdo_late}, {"lockstep_timeouts", r.can.lockstep_timeouts},
+                              {"error_frames", r.can.error_frames}, {"attempts", r.attempts},
+                              {"failed_attempts", r.failed_attempts}};
       rows.push_back({e->name, e->section, e->variant, rate, m, r.error});
       // on the CAN path (a slow VM, a run may not finish in time) the tables
       // so far after every run

@@ -24,6 +24,7 @@ says() { # NAME REGEX : the last output matches
 echo "== CAN tools"
 check "pa10-sim --help" 0 "$bin/pa10-sim" --help
 says "pa10-sim --help names the fault lines" "heartbeat-stop NODE"
+says "pa10-sim --help names the control socket" "--control PATH"
 check "pa10-sim without --can" 2 "$bin/pa10-sim"
 says "pa10-sim says --can is required" "--can IFACE is required"
 check "pa10-sim with a bad fault line" 2 "$bin/pa10-sim" --can vcan0 --inject 'at 1 melt S1'
@@ -31,6 +32,8 @@ says "pa10-sim names the bad fault" "unknown fault 'melt'"
 printf 'at 0.5 emcy S2 0x2310\nat 1 silent X9\n' > "$tmp/faults"
 check "pa10-sim with a bad fault file" 2 "$bin/pa10-sim" --can vcan0 --inject-file "$tmp/faults"
 says "pa10-sim names the file and the line" "faults:2: silent: 'X9' is not a node"
+check "pa10-sim with a negative FT noise" 2 "$bin/pa10-sim" --can vcan0 --fts-noise -1
+says "pa10-sim names the option" "--fts-noise: '-1' is not a sigma"
 check "pa10-sim on an interface that does not exist" 1 "$bin/pa10-sim" --can nosuchcan0
 says "pa10-sim names the failed call" "(socket|ioctl SIOCGIFINDEX)\\(nosuchcan0\\)"
 printf '@1 EXIT\n' > "$tmp/x.scn"

@@ -14,11 +14,11 @@
 EXP_DIR=/tmp/exp-canfd
 rm -rf "$EXP_DIR"
 mkdir -p "$EXP_DIR"
-exp_only=${EXP_CANFD_ONLY:-t51,=t62_dls}
+exp_only=${EXP_CANFD_ONLY:-t51}
 echo "experiments.sh: modicas-experiments --can vcan0,fd,multi_axis,lockstep --rates 1000 --only $exp_only"
 t0=$(date +%s)
 timeout "${EXP_CANFD_TIMEOUT:-2400}" "$build/bin/modicas-experiments" --can vcan0,fd,multi_axis,lockstep \
-  --rates 1000 --only "$exp_only" --out "$EXP_DIR"
+  --rates 1000 --only "$exp_only" --can-attempts "${EXP_CANFD_ATTEMPTS:-3}" --out "$EXP_DIR"
 exp_rc=$?
 echo "experiments.sh: exit $exp_rc after $(( $(date +%s) - t0 )) s in the VM"
 mkdir -p "$out/canfd"

@@ -65,7 +65,7 @@ if [ "$mode" = test ]; then
 fi
 timeout "${VCAN_VM_TIMEOUT:-900}" vng --run "$kernel" --disable-kvm --memory 1G --cpus 2 \
   --rwdir="$out" "${qemu_can[@]}" \
-  --exec "VCAN_CASES='${VCAN_CASES:-}' EXP_CANFD_ONLY='${EXP_CANFD_ONLY:-}' bash $root/tests/vcan/in_vm.sh $mode $root $build $out" 2>&1 | cat
+  --exec "VCAN_CASES='${VCAN_CASES:-}' EXP_CANFD_ONLY='${EXP_CANFD_ONLY:-}' EXP_CANFD_ATTEMPTS='${EXP_CANFD_ATTEMPTS:-}' EXP_CANFD_TIMEOUT='${EXP_CANFD_TIMEOUT:-}' bash $root/tests/vcan/in_vm.sh $mode $root $build $out" 2>&1 | cat
 rc=${PIPESTATUS[0]}
 t1=$(date +%s)
 status=$(cat "$out/status" 2>/dev/null || true)
