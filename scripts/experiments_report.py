@@ -4,6 +4,9 @@
 Reads DIR/results.json, DIR/kd_sweep.json, DIR/runs.json and the CSV of
 every run (written by build/bin/modicas-experiments), writes DIR/*.png and
 DIR/report.md with our numbers beside the thesis's (docs/experiments.md).
+If DIR/canfd/results.json exists (the CAN path's part: make
+experiments-canfd), its "at_*_canfd" tables are merged into
+DIR/results.json and the report compares them with the direct plant's.
 Needs matplotlib: run it with Debian's /usr/bin/python3.
 """
 import csv
@@ -42,11 +45,70 @@ def f4(x):
     return "-" if x is None else f"{x:.4f}"
 
 
+def canfd_section(w, res, can_res, can_runs):
+    """The CAN path vs the direct plant at 1 kHz: the same tables, side by side."""
+    c = can_res.get("at_1khz_canfd")
+    if not c:
+        return
+    d = res.get("at_1khz", {})
+    w("\n## CAN path vs direct plant at 1 kHz\n")
+    w("`at_1khz_canfd`: the same experiments with modicasd's HAL `pa10_can` on vcan0 (CAN FD, the "
+      "multi-axis profile, lockstep) and pa10-sim's MuJoCo backend as the plant, in the vcan VM "
+      "(docs/experiments.md, \"On the CAN path\"). Only the runs listed here ran on the CAN path.\n")
+    w("| table | variant | mean pos direct (mm) | mean pos CAN | max pos direct | max pos CAN | "
+      "mean ori direct (deg) | mean ori CAN | max ori direct | max ori CAN |")
+    w("|---|---|---|---|---|---|---|---|---|---|")
+
+    def rows(tk, sub, a, b):
+        for v, m in a.items():
+            if not isinstance(m, dict) or "mean_pos_mm" not in m:
+                continue
+            o = b.get(v, {}) if isinstance(b, dict) else {}
+            name = tk + (f" {sub}" if sub else "")
+            w(f"| {name} | {v} | {f4(o['mean_pos_mm']) if o else '-'} | {f4(m['mean_pos_mm'])} | "
+              f"{f4(o['max_pos_mm']) if o and 'max_pos_mm' in o else '-'} | "
+              f"{f4(m['max_pos_mm']) if 'max_pos_mm' in m else '-'} | "
+              f"{f4(o['mean_ori_deg']) if o else '-'} | {f4(m['mean_ori_deg'])} | "
+              f"{f4(o['max_ori_deg']) if o and 'max_ori_deg' in o else '-'} | "
+              f"{f4(m['max_ori_deg']) if 'max_ori_deg' in m else '-'} |")
+
+    for tk, tv in c.items():
+        if tk == "table_5_3":
+            for sub, sv in tv.items():
+                rows(tk, sub, sv, d.get(tk, {}).get(sub, {}))
+        else:
+            rows(tk, None, tv, d.get(tk, {}))
+    if can_runs:
+        w("\n| CAN run | attempts | cycles | frames sent / received | late TPDOs | lockstep waits ran out | error |")
+        w("|---|---|---|---|---|---|---|")
+        for r in can_runs:
+            cs = r.get("can", {})
+            w(f"| {r['name']} | {cs.get('attempts', 1)} | {cs.get('cycles', '-')} | "
+              f"{cs.get('tx_frames', '-')} / {cs.get('rx_frames', '-')} | {cs.get('tpdo_late', '-')} | "
+              f"{cs.get('lockstep_timeouts', '-')} | {r.get('error') or '-'} |")
+            for why in cs.get("failed_attempts", []):
+                w(f"|  | (an earlier attempt: {why}) | | | | | |")
+
+
 def main():
     out = sys.argv[1] if len(sys.argv) > 1 else "build/experiments"
     runs = json.load(open(os.path.join(out, "runs.json")))
     res = json.load(open(os.path.join(out, "results.json"))) if os.path.exists(os.path.join(out, "results.json")) else {}
     kd = json.load(open(os.path.join(out, "kd_sweep.json"))) if os.path.exists(os.path.join(out, "kd_sweep.json")) else {}
+    # the CAN path's tables (a VM run of their own): merged under their keys
+    can_res, can_runs = {}, []
+    cdir = os.path.join(out, "canfd")
+    if os.path.exists(os.path.join(cdir, "results.json")):
+        can_res = {k: v for k, v in json.load(open(os.path.join(cdir, "results.json"))).items()
+                   if k.startswith("at_") and k.endswith("_canfd")}
+        if os.path.exists(os.path.join(cdir, "runs.json")):
+            can_runs = json.load(open(os.path.join(cdir, "runs.json"))).get("runs", [])
+        if res and can_res:
+            for k in [k for k in res if k.endswith("_canfd")]:
+                del res[k]
+            res.update(can_res)
+            with open(os.path.join(out, "results.json"), "w") as f:
+                f.write(json.dumps(res, indent=2) + "\n")
     by = {}
     for r in runs["runs"]:
         by.setdefault((r["name"], int(r["rate_hz"])), r)
@@ -312,6 +374,7 @@ def main():
     sing_table("Table 6.2 - near the wrist singularity (6.5.3)", "table_6_2")
 
     # run details
+    canfd_section(w, res, can_res, can_runs)
     w("\n## Runs\n")
     w("| run | rate | legs done/planned | stuck reversals | travel | mean TCP speed (mm/s) | error |")
     w("|---|---|---|---|---|---|---|")

@@ -952,7 +952,9 @@ int main(int argc, char **argv) {
         mj = {{"max_pos_mm", m.max_pos}, {"max_ori_deg", m.max_ori}};
       else
         mj = {{"mean_pos_mm", m.mean_pos}, {"mean_ori_deg", m.mean_ori}};
-      if (e->table == "kd_sweep") {
+      if (!key_suffix.empty() && !r.error.empty()) {
+        // a CAN run that did not finish cleanly is no result (runs.json says why)
+      } else if (e->table == "kd_sweep") {
         json &kr = rate == 200 && key_suffix.empty() ? kd : kd[rate_key(rate)];
         kr[e->variant] = {{"mean_pos_mm", m.mean_pos}, {"mean_ori_deg", m.mean_ori},
                           {"max_pos_mm", m.max_pos}, {"max_ori_deg", m.max_ori}};
