@@ -73,12 +73,13 @@ def main():
     setv(di, "OrderCode", "PA10-6C servo controller")
     add("DeviceInfo", di)
     add("DummyUsage", get(drive, "DummyUsage"))
-    add("Comments", [["Lines", "5"],
+    add("Comments", [["Lines", "6"],
                      ["Line1", "PA10-6C servo controller of the modicas project, node 1: one CiA 402 device, axes 1..6 = joints S1 S2 E1 W1 W2 W3."],
                      ["Line2", "Axis k (0..5): CiA 402 objects 0x6000..0x67FF and the manufacturer objects 0x2000..0x2003 at index + k x 0x800; 0x67FF + k x 0x800 its device type."],
                      ["Line3", "CAN FD only: RPDO1 0x201 (32 bytes: per axis controlword and target velocity 24 bit 0x2004, then device command 0x2010 and counter 0x2011), TPDO1 0x181 (48 bytes: per axis statusword, position, velocity 16 bit)."],
                      ["Line4", "Per-axis semantics as pa10_drive.eds (servo-ON and brake release in every set point, 3 SYNCs without one: FAULT, brake, EMCY 0x8250); EMCY byte 4 = the axis 1..6 (0: the device)."],
-                     ["Line5", "Defaults of 0x607D and 0x607F are each axis's own joint's data sheet values."]])
+                     ["Line5", "Defaults of 0x607D and 0x607F are each axis's own joint's data sheet values."],
+                     ["Line6", "CAN profile: multi_axis (modicasd [hal] can = IFACE,fd,multi_axis); the per_joint profile's drives are pa10_drive.eds."]])
     add("MandatoryObjects", get(drive, "MandatoryObjects"))
     comm = [v for k, v in get(drive, "OptionalObjects") if k != "SupportedObjects" and int(v, 16) < 0x2000]
     app = [int(v, 16) for k, v in get(drive, "OptionalObjects") if k != "SupportedObjects" and int(v, 16) >= 0x6000]

@@ -192,3 +192,27 @@ TEST(CanEds, DeviceInfoMatchesTheProfile) {
     EXPECT_EQ(eds["DummyUsage"][k], "1") << k;  // the FD group RPDO maps dummies
   }
 }
+
+// Each EDS names the CAN profile it belongs to (issue 13 section 1): a
+// comment line "CAN profile: NAME" with the name modicasd's --can takes.
+TEST(CanEds, EachEdsNamesItsProfile) {
+  const struct {
+    const char *file, *want;
+  } cases[] = {{"pa10_drive.eds", "CAN profile: per_joint"},
+               {"pa10_maxis.eds", "CAN profile: multi_axis"},
+               {"pa10_fts.eds", "CAN profile: both (per_joint and multi_axis)"}};
+  for (const auto &c : cases) {
+    Eds eds = readEds(std::string(MODICAS_SOURCE_DIR) + "/proto/" + c.file);
+    auto &cm = eds["Comments"];
+    int lines = std::atoi(cm["Lines"].c_str());
+    ASSERT_GT(lines, 0) << c.file;
+    int found = 0;
+    for (int i = 1; i <= lines; i++) {
+      const std::string &l = cm["Line" + std::to_string(i)];
+      EXPECT_FALSE(l.empty()) << c.file << " Line" << i;  // Lines= counts them all
+      if (l.rfind(c.want, 0) == 0) found++;
+    }
+    EXPECT_FALSE(cm.count("Line" + std::to_string(lines + 1))) << c.file;
+    EXPECT_EQ(found, 1) << c.file;
+  }
+}
