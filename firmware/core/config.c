@@ -70,6 +70,7 @@ void config_defaults(modicas_config *c)
     /* [fts]: docs/fts.md gives the reasons for each default */
     c->fts_calib_file[0] = '\0';
     c->fts_tool_file[0] = '\0';
+    c->nav_registration_file[0] = '\0';
     c->fts_sensor[2] = 0.03; /* the plant's ft_site, 30 mm along the flange axis */
     c->fts_mean_samples = 1;
     c->fts_filter_order = 4;
@@ -175,6 +176,7 @@ static const key_desc keys[] = {
     D("fts", "range_nm", fts_range_t, 1, 1.0, 0.1, 1000.0),
     D("fts", "stale_ms", fts_stale_time, 1, 1e-3, 0.0, 1000.0),
     D("loops", "hpl_nav_timeout_ms", nav_timeout, 1, 1e-3, 0.0, 10000.0),
+    { "nav", "registration", K_STRING, OFF(nav_registration_file), 1, 1, 0, 0, CFG_PATH_LEN },
     { "control", "ik", K_IK, OFF(ik), 1, 1, 0, 0, 0 },
     D("control", "cmd_timeout_s", cmd_timeout, 1, 1.0, 0.001, 10.0),
     D("control", "ptp_kp", ptp_kp, 1, 1.0, 0.0, 1000.0),

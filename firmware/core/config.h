@@ -103,6 +103,8 @@ typedef struct {
     double fts_range_t;          /* [N m] */
     double fts_stale_time;       /* [s] */
     double nav_timeout;          /* [s] HPL-NAV: no camera frame for this long is FAULT_NAV (0: off) */
+    char nav_registration_file[CFG_PATH_LEN]; /* [nav] registration: read at INIT ("" = none;
+                                   firmware/nav/nav_registration.h) */
 
     /* [control] */
     ik_method ik;

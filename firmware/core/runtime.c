@@ -300,6 +300,17 @@ int runtime_open(modicas_runtime *rt, const modicas_config *cfg, char *err, size
         return -1;
     }
     (void)hpl_fts_init(&rt->fts, &fp); /* checked by hpl_fts_params_from_config() */
+    nav_registration_clear(&rt->nav_reg);
+    if (cfg->nav_registration_file[0]) {
+        char rwhy[256];
+        if (nav_registration_load_file(cfg->nav_registration_file, &rt->nav_reg, rwhy, sizeof(rwhy)) !=
+            NAV_REG_OK) {
+            snprintf(err, errlen, "configuration: [nav] registration: %s", rwhy);
+            hal_close(rt->hal);
+            rt->state = SYS_EXIT;
+            return -1;
+        }
+    }
     hpl_nav_init(&rt->nav, rt->cfg.nav_timeout);
     /* Hardware is up and the defaults are set: the initialization state is
      * done; wait for a host in the configuration state. */

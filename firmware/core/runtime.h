@@ -61,6 +61,7 @@
 #include "control/tcl_rob.h"
 #include "fts/hpl_fts.h"
 #include "nav/hpl_nav.h"
+#include "nav/nav_registration.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -157,6 +158,7 @@ typedef struct {
     tcl_rob rob;
     hpl_fts fts;
     hpl_nav nav;
+    nav_registration nav_reg;       /* [nav] registration, read at start-up (TRK, redundancy) */
 
     hal_robot_state robot;
     hal_robot_command out;

@@ -73,6 +73,7 @@ static void check_accepted(const modicas_config *c)
     CHECK(terminated(c->can_iface, sizeof c->can_iface));
     CHECK(terminated(c->fts_calib_file, sizeof c->fts_calib_file));
     CHECK(terminated(c->fts_tool_file, sizeof c->fts_tool_file));
+    CHECK(terminated(c->nav_registration_file, sizeof c->nav_registration_file));
     for (int i = 0; i < 6; i++) {
         CHECK(in_si(c->q_min[i], -2 * M_PI, 2 * M_PI) && in_si(c->q_max[i], -2 * M_PI, 2 * M_PI));
         CHECK(c->q_min[i] < c->q_max[i]);
