@@ -35,6 +35,7 @@ extern "C" {
 }
 
 #include "calibrate_tool.hpp"
+#include "nav_register.hpp"
 
 using json = nlohmann::json;
 
@@ -886,6 +887,140 @@ int do_calibrate_tool(const Global &g, CalibCli &c) {
   }
   return kExitDone;
 }
+
+// ---- calibrate-nav, register-patient (nav_register.hpp, docs/navigation.md) -------------------
+
+// Puts `section` into FILE (its other sections kept) when --out is given.
+bool write_section(const Global &g, const std::string &tag, const std::string &file, const std::string &name,
+                   const std::string &section) {
+  if (file.empty()) return true;
+  std::string text, why;
+  if (navreg::read_text_file(file, &text, true, &why) != 0 ||
+      navreg::write_text_file(file, navreg::replace_section(text, name, section), &why) != 0) {
+    report_error(g, MODICAS_E_USAGE, tag + ": " + why);
+    return false;
+  }
+  return true;
+}
+
+json pose_json(const navreg::Pose &T) {
+  std::vector<double> R, t;
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) R.push_back(T.R(i, j));
+    t.push_back(T.t(i) * 1e3);
+  }
+  return json{{"R", R}, {"t_mm", t}};
+}
+
+struct CalibNavCli {
+  CalibrateNavOptions o;
+  std::string out;
+};
+
+int do_calibrate_nav(const Global &g, CalibNavCli &c) {
+  Session s;
+  int rc = open_session(g, true, s);
+  if (rc != MODICAS_OK) return exit_of(rc);
+  c.o.verbose = c.o.verbose || !g.json;
+  CalibrateNavResult r;
+  std::string err;
+  rc = calibrate_nav(s.m, c.o, &r, &err);
+  if (rc != MODICAS_OK) {
+    report_error(g, rc, "calibrate-nav: " + err);
+    return exit_of(rc);
+  }
+  if (!write_section(g, "calibrate-nav", c.out, "robot", r.section)) return kExitUsage;
+  const navreg::RobotRegistration &q = r.reg;
+  if (g.json) {
+    json j{{"result", "done"},
+           {"method", q.method},
+           {"T_base_cam", pose_json(q.base_T_cam)},
+           {"T_flange_marker", pose_json(q.flange_T_marker)},
+           {"poses", q.poses},
+           {"planned", r.planned},
+           {"skipped", r.skipped},
+           {"motions", r.motions},
+           {"axis_spread", r.axis_spread},
+           {"residual_mm", q.residual_mm},
+           {"residual_deg", q.residual_deg},
+           {"max_residual_mm", r.fit.max_pos * 1e3},
+           {"check_poses", q.check_poses},
+           {"check_mm", q.check_mm},
+           {"check_deg", q.check_deg},
+           {"check_max_mm", r.check.max_pos * 1e3},
+           {"cross_check_mm", q.cross_check_mm},
+           {"cross_check_deg", q.cross_check_deg},
+           {"target_time_s", r.target_time_s}};
+    if (!c.out.empty()) j["file"] = c.out;
+    std::cout << j.dump() << std::endl;
+  } else {
+    std::printf("hand-eye calibration (Park-Martin): %d poses solved, %d held out, %d skipped of %d, %.1f s\n",
+                q.poses, q.check_poses, r.skipped, r.planned, r.target_time_s);
+    std::printf("  T_flange_marker  t = %8.3f %8.3f %8.3f mm\n", q.flange_T_marker.t.x() * 1e3,
+                q.flange_T_marker.t.y() * 1e3, q.flange_T_marker.t.z() * 1e3);
+    std::printf("  T_base_cam       t = %8.3f %8.3f %8.3f mm\n", q.base_T_cam.t.x() * 1e3, q.base_T_cam.t.y() * 1e3,
+                q.base_T_cam.t.z() * 1e3);
+    std::printf("  residual (rms)   %.3f mm, %.3f deg (max %.3f mm)\n", q.residual_mm, q.residual_deg,
+                r.fit.max_pos * 1e3);
+    std::printf("  held-out check   %.3f mm, %.3f deg (max %.3f mm)\n", q.check_mm, q.check_deg, r.check.max_pos * 1e3);
+    std::printf("  Tsai-Lenz vs Park-Martin (X): %.3f mm, %.4f deg\n", q.cross_check_mm, q.cross_check_deg);
+    if (!c.out.empty()) std::printf("written to %s ([nav] registration = %s)\n", c.out.c_str(), c.out.c_str());
+  }
+  return kExitDone;
+}
+
+struct RegPatientCli {
+  RegisterPatientOptions o;
+  std::string out;
+  std::vector<double> tip_mm;
+};
+
+int do_register_patient(const Global &g, RegPatientCli &c) {
+  if (!c.tip_mm.empty()) c.o.tip_offset = Eigen::Vector3d(c.tip_mm[0], c.tip_mm[1], c.tip_mm[2]) * 1e-3;
+  {
+    std::vector<Fiducial> f;
+    std::string why;
+    if (read_points_file(c.o.points_file, &f, &why) != 0) {
+      report_error(g, MODICAS_E_USAGE, "register-patient: " + why);
+      return kExitUsage;
+    }
+  }
+  Session s;
+  int rc = open_session(g, true, s);
+  if (rc != MODICAS_OK) return exit_of(rc);
+  c.o.verbose = c.o.verbose || !g.json;
+  c.o.in = &std::cin;
+  RegisterPatientResult r;
+  std::string err;
+  rc = register_patient(s.m, c.o, &r, &err);
+  if (rc != MODICAS_OK) {
+    report_error(g, rc, "register-patient: " + err);
+    return exit_of(rc);
+  }
+  if (!write_section(g, "register-patient", c.out, "patient", r.section)) return kExitUsage;
+  const navreg::PatientRegistration &q = r.reg;
+  if (g.json) {
+    json fid = json::array();
+    for (size_t i = 0; i < r.names.size(); i++)
+      fid.push_back(json{{"name", r.names[i]},
+                         {"residual_mm", r.residual_mm[i]},
+                         {"leave_one_out_mm", std::isnan(r.loo_mm[i]) ? json(nullptr) : json(r.loo_mm[i])}});
+    json j{{"result", "done"},       {"method", q.method},           {"T_marker_image", pose_json(q.marker_T_image)},
+           {"fiducials", q.fiducials}, {"fre_mm", q.fre_mm},         {"max_mm", q.max_mm},
+           {"per_fiducial", fid},    {"horn_diff_mm", r.horn_diff_mm}, {"horn_diff_deg", r.horn_diff_deg}};
+    if (!c.out.empty()) j["file"] = c.out;
+    std::cout << j.dump() << std::endl;
+  } else {
+    std::printf("paired-point registration (Arun): %d fiducials, FRE %.3f mm (max %.3f mm)\n", q.fiducials, q.fre_mm,
+                q.max_mm);
+    for (size_t i = 0; i < r.names.size(); i++)
+      std::printf("  %-12s residual %.3f mm, left out %.3f mm\n", r.names[i].c_str(), r.residual_mm[i], r.loo_mm[i]);
+    std::printf("  T_marker_image   t = %8.3f %8.3f %8.3f mm\n", q.marker_T_image.t.x() * 1e3,
+                q.marker_T_image.t.y() * 1e3, q.marker_T_image.t.z() * 1e3);
+    if (!c.out.empty()) std::printf("written to %s ([nav] registration = %s)\n", c.out.c_str(), c.out.c_str());
+  }
+  return kExitDone;
+}
 }  // namespace
 
 int main(int argc, char **argv) {
@@ -1060,6 +1195,47 @@ int main(int argc, char **argv) {
   c_cal->add_option("--amax", calib.o.amax_deg_s2, "PTP joint acceleration [deg/s^2] (default 40)")
       ->check(CLI::Range(0.1, 500.0));
   c_cal->callback([&] { action = [&] { return do_calibrate_tool(g, calib); }; });
+
+  // calibrate-nav
+  CalibNavCli cnav;
+  auto *c_cnav = app.add_subcommand(
+      "calibrate-nav",
+      "the robot-to-camera registration (hand-eye AX = XB, Park-Martin; docs/navigation.md): INIT/START/UNLOCK\n"
+      "as needed, slow PTPs through N poses around home with the robot's RB in view, the camera averaged at\n"
+      "each; solves on N-K poses, checks on K held out; prints T_flange_marker, T_base_cam and the residuals.");
+  c_cnav->add_option("--poses", cnav.o.poses, "poses in all (default 15)")->check(CLI::Range(4, 200));
+  c_cnav->add_option("--check", cnav.o.check, "of them held out for the check (default 3)")->check(CLI::Range(1, 100));
+  c_cnav->add_option("--out", cnav.out, "write the [robot] section into this registration file (others kept)");
+  c_cnav->add_option("--config", cnav.o.config, "the configuration file modicasd runs with (joint limits)")
+      ->check(CLI::ExistingFile);
+  c_cnav->add_option("--home", cnav.o.home_deg, "move here first [deg] (default: where the arm stands)")->expected(6);
+  c_cnav->add_option("--settle", cnav.o.settle_s, "wait after each move [s] (default 0.5)")->check(CLI::Range(0.0, 60.0));
+  c_cnav->add_option("--frames", cnav.o.frames, "camera frames averaged per pose (default 30)")
+      ->check(CLI::Range(1, 6000));
+  c_cnav->add_option("--vmax", cnav.o.vmax_deg_s, "PTP joint speed [deg/s] (default 20)")->check(CLI::Range(0.1, 90.0));
+  c_cnav->add_option("--amax", cnav.o.amax_deg_s2, "PTP joint acceleration [deg/s^2] (default 40)")
+      ->check(CLI::Range(0.1, 500.0));
+  c_cnav->callback([&] { action = [&] { return do_calibrate_nav(g, cnav); }; });
+
+  // register-patient
+  RegPatientCli rpat;
+  auto *c_rpat = app.add_subcommand(
+      "register-patient",
+      "the patient registration (paired points, Arun; docs/navigation.md): for each fiducial of POINTS_FILE\n"
+      "(lines NAME X Y Z, mm, image frame) touch it with the pointer and press Enter; the tip is read in the\n"
+      "patient RB's frame; prints the FRE and each fiducial's residual and leave-one-out error.");
+  c_rpat->add_option("POINTS_FILE", rpat.o.points_file, "the fiducials' planning coordinates")
+      ->required()
+      ->check(CLI::ExistingFile);
+  c_rpat->add_option("--out", rpat.out, "write the [patient] section into this registration file (others kept)");
+  c_rpat->add_flag("--sim-touch", rpat.o.sim_touch,
+                   "simulated plant only: SET pointer puts the pointer's tip on each fiducial's world position "
+                   "(the '@ WX WY WZ' of its line) instead of waiting for Enter");
+  c_rpat->add_option("--tip", rpat.tip_mm, "the pointer's tip in its reported frame [mm] (default 0 0 0)")
+      ->expected(3);
+  c_rpat->add_option("--frames", rpat.o.frames, "camera frames averaged per fiducial (default 30)")
+      ->check(CLI::Range(1, 6000));
+  c_rpat->callback([&] { action = [&] { return do_register_patient(g, rpat); }; });
 
   // jvel / cvel
   std::vector<std::string> vel_args;
