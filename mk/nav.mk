@@ -21,3 +21,13 @@ $(BIN)/unit_tests: $(NAV_OBJ)
 $(BIN)/unit_tests: UNIT_OBJ += $(NAV_OBJ)
 $(BIN)/unit_tests_asan: $(NAV_AOBJ)
 $(BIN)/unit_tests_asan: UNIT_AOBJ += $(NAV_AOBJ)
+
+# The registration file's libFuzzer harness (DEVELOPERS.md "Fuzzing"): one more
+# name for fuzz.mk's fuzz-test and fuzz (their recipes take FUZZ_NAMES when they run).
+FUZZ_SRC_navreg  := firmware/nav/nav_registration.c firmware/core/numlist.c
+FUZZ_LIBS_navreg := -linih
+$(eval $(call FUZZ_RULE,navreg))
+FUZZ_NAMES += navreg
+FUZZ_BINS  += $(BIN)/fuzz_navreg
+fuzz-build fuzz-test fuzz: $(BIN)/fuzz_navreg
+TEST_BINS  += $(BIN)/fuzz_navreg
