@@ -494,8 +494,9 @@ int register_patient(modicas_client *m, const RegisterPatientOptions &o, Registe
     double t_from = NAN;
     if (o.sim_touch) {
       char line[256];
-      // The tip on the fiducial, the shaft upright (the pointer's +z up).
-      std::snprintf(line, sizeof line, "SET pointer %.6f %.6f %.6f 1 0 0 0", fd.world.x() * 1e3, fd.world.y() * 1e3,
+      // The tip on the fiducial, the shaft upright (the pointer's +z up):
+      // SET pointer X Y Z ROLL PITCH YAW (mm, deg, base frame; docs/scenario.md).
+      std::snprintf(line, sizeof line, "SET pointer %.6f %.6f %.6f 0 0 0", fd.world.x() * 1e3, fd.world.y() * 1e3,
                     fd.world.z() * 1e3);
       if ((rc = send_text(m, line, false, 5.0, nullptr, err)) != MODICAS_OK) return rc;
       double t_now = NAN;
