@@ -20,7 +20,7 @@ void hal_options_default(hal_options *o)
     o->fts_noise_sigma = 0.0;
     o->fts_bias_drift = 0.0;
     o->nav_rate_hz = 60.0;
-    o->nav_noise_sigma = 0.0;
+    o->nav_noise_sigma = 0.0;      /* the plant's: no noise unless asked ([sim] nav_noise_mm) */
     o->nav_latency = 0.0;
     o->tool_mass = 0.0;
 }
@@ -207,6 +207,16 @@ int hal_render_png(hal_instance *inst, const char *path, int w, int h)
 int hal_sim_inject(hal_instance *inst, hal_inject_kind kind, int arg)
 {
     HAL_CALL(inst, sim_inject, kind, arg);
+}
+
+int hal_sim_patient(hal_instance *inst, const hal_patient_cmd *c)
+{
+    HAL_CALL(inst, sim_patient, c);
+}
+
+int hal_sim_set_pointer(hal_instance *inst, const double p[3], const double q[4])
+{
+    HAL_CALL(inst, sim_set_pointer, p, q);
 }
 
 const char *hal_strerror(int status)

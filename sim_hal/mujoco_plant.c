@@ -47,11 +47,18 @@
  */
 #include "mujoco_plant.h"
 
+#include <arpa/inet.h>
 #include <assert.h>
+#include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <mujoco/mujoco.h>
+#include <netinet/in.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include "hal_path.h"
 #include "hal_registry.h"
@@ -68,8 +75,13 @@
 /* Navigation frames captured and not yet handed out, plus the newest one
  * handed out: latency * rate + 2 must fit (checked in open()). */
 #define NAV_RING 32
-#define NAV_TOOL 0
-#define NAV_PATIENT 1
+#define NAV_BODIES 3            /* HAL_NAV_ROBOT, _PATIENT, _POINTER */
+
+/* Ground-truth datagram (docs/plant.md): header 16 bytes, 68 per record. */
+#define TRUTH_MAGIC 0x5442524Du /* "MRBT" little-endian */
+#define TRUTH_VERSION 1u
+#define TRUTH_HEADER 16
+#define TRUTH_RECORD 68
 
 /* ---- Constant configuration ---------------------------------------------- */
 
@@ -86,6 +98,15 @@ typedef struct {
     double fts_arm;             /* torque noise = force noise * this [m] */
     double nav_rate_default;    /* [Hz] */
     double nav_rate_max;        /* [Hz] */
+    /* the camera's measurement volume, camera frame (docs/plant.md): a cone
+     * about +z (the line of sight) between two planes z = near .. far */
+    double vol_near, vol_far;   /* [m] */
+    double vol_half_angle;      /* [rad] */
+    double vol_margin;          /* PARTIAL within this of a plane [m] ... */
+    double vol_margin_angle;    /* ... or of the cone's surface [rad] */
+    double occl_tol;            /* a ray hit closer than the marker by more than this occludes [m] */
+    double patient_hz_max;      /* breathing frequency bound [Hz] */
+    double patient_amp_max;     /* breathing amplitude bound [m] */
     double dt_max;              /* longest sim_step [s] */
 } plant_config;
 
@@ -107,6 +128,17 @@ static const plant_config plant_cfg = {
     .fts_arm = 0.1,
     .nav_rate_default = 60.0,
     .nav_rate_max = 1000.0,
+    /* NDI Polaris Vega's extended pyramid volume, 0.95 .. 3.0 m from the
+     * camera (data sheet), taken as a cone of 30 deg half-angle (about the
+     * pyramid's largest opening) */
+    .vol_near = 0.95,
+    .vol_far = 3.0,
+    .vol_half_angle = 30.0 * M_PI / 180.0,
+    .vol_margin = 0.02,
+    .vol_margin_angle = 1.0 * M_PI / 180.0,
+    .occl_tol = 0.005,
+    .patient_hz_max = 5.0,
+    .patient_amp_max = 0.1,
     .dt_max = 3600.0,
 };
 
@@ -126,9 +158,22 @@ typedef struct {
 
 typedef struct {
     uint64_t stamp_ns;          /* plant time of the state captured */
-    double p[2][3];             /* camera frame [m], noise included */
-    double q[2][4];             /* w, x, y, z */
+    double p[NAV_BODIES][3];    /* camera frame [m], noise included */
+    double q[NAV_BODIES][4];    /* w, x, y, z */
+    uint32_t status[NAV_BODIES]; /* hal_nav_body_bits */
 } nav_capture;
+
+/* The patient's motion law (hal.h, hal_patient_op): position
+ * p_rest + shift + drift_v (t - drift_t0) + normal A sin(2 pi f (t - breathe_t0)). */
+typedef struct {
+    double p_rest[3], q_rest[4];
+    double normal[3];           /* the rest pose's z axis, world */
+    double shift[3];            /* sudden shifts, and the motion folded in at each change [m] */
+    double drift_v[3];          /* [m/s] */
+    uint64_t drift_t0_ns;
+    double amp, hz;             /* breathing [m], [Hz] */
+    uint64_t breathe_t0_ns;
+} patient_motion;
 
 typedef struct {
     int opened;
@@ -141,6 +186,8 @@ typedef struct {
     int ft_force_adr, ft_torque_adr;
     int ft_site, tcp_site, tool_marker, patient_marker, nav_camera;
     int handle_body, patient_mocap;
+    int pointer_marker, pointer_mocap;
+    int nav_site[NAV_BODIES];   /* marker site per hal_nav_index */
 
     /* clocks [ns] */
     uint64_t step_ns;           /* the MuJoCo timestep */
@@ -182,6 +229,10 @@ typedef struct {
     uint32_t nav_count;         /* frames captured (= seq of the newest) */
     uint32_t nav_read_seq;
     nav_capture nav_ring[NAV_RING];
+    patient_motion patient;
+    int truth_fd;               /* UDP socket of the ground truth, -1: off */
+    struct sockaddr_in truth_to;
+    uint64_t truth_sent, truth_failed;
 
     /* injected faults (sim_inject), for the firmware's fault tests */
     int inj_read_errors;        /* robot reads still to fail */
@@ -189,6 +240,7 @@ typedef struct {
     int inj_nav_silent;         /* periods still without a camera frame */
     int inj_fts_nan;            /* the next FT sample is NaN */
     int inj_lost_writes;        /* writes still to lose */
+    uint32_t inj_nav_occluded;  /* bit b: body b occluded */
 
     plant_rng rng_fts, rng_hand, rng_nav;
     render_egl render;
@@ -446,19 +498,190 @@ static void nav_pose(const plant_state *s, int site, double p[3], double q[4])
         mju_scl(q, q, -1.0, 4);
 }
 
+/* Where a marker at p (camera frame) lies in the measurement volume: 0
+ * outside it (HAL_NAV_B_OUT_OF_VOLUME), else VALID, with PARTIAL near its
+ * boundary. The volume is a cone about the camera's z axis between the
+ * planes z = vol_near and z = vol_far (plant_cfg, docs/plant.md). */
+static uint32_t nav_volume(const double p[3])
+{
+    const plant_config *c = &plant_cfg;
+    double z = p[2];
+    if (!(z > 0.0))
+        return HAL_NAV_B_OUT_OF_VOLUME;
+    double angle = atan2(sqrt(p[0] * p[0] + p[1] * p[1]), z);
+    if (z < c->vol_near || z > c->vol_far || angle > c->vol_half_angle)
+        return HAL_NAV_B_OUT_OF_VOLUME;
+    if (z < c->vol_near + c->vol_margin || z > c->vol_far - c->vol_margin ||
+        angle > c->vol_half_angle - c->vol_margin_angle)
+        return HAL_NAV_B_VALID | HAL_NAV_B_PARTIAL;
+    return HAL_NAV_B_VALID;
+}
+
+/* 1 if a geom lies on the line of sight from the camera to the marker site
+ * (MuJoCo's mj_ray over every geom, the marker's own body's included: a
+ * handle turned away hides its marker), closer than the marker by more
+ * than occl_tol. */
+static int nav_occluded(const plant_state *s, int site)
+{
+    const mjData *d = s->d;
+    const double *pc = d->site_xpos + 3 * s->nav_camera;
+    double v[3];
+    mju_sub3(v, d->site_xpos + 3 * site, pc);
+    double len = mju_norm3(v);
+    if (len <= plant_cfg.occl_tol)
+        return 0;
+    int geom = -1;
+    double x = mj_ray(s->m, d, pc, v, NULL, 1, -1, &geom);
+    return x >= 0.0 && x * len < len - plant_cfg.occl_tol;
+}
+
+/* The ground truth of one frame, noise-free, as one UDP datagram
+ * (docs/plant.md): little-endian header {u32 magic, u16 version, u16 n,
+ * u64 stamp_ns}, then n records {u32 index, u32 visible, f64 p[3], f64 q[4]}.
+ * Non-blocking: a full socket buffer drops the datagram (counted). */
+static void put_u16(uint8_t *b, uint16_t v)
+{
+    b[0] = (uint8_t)v;
+    b[1] = (uint8_t)(v >> 8);
+}
+
+static void put_u32(uint8_t *b, uint32_t v)
+{
+    for (int i = 0; i < 4; i++)
+        b[i] = (uint8_t)(v >> (8 * i));
+}
+
+static void put_u64(uint8_t *b, uint64_t v)
+{
+    for (int i = 0; i < 8; i++)
+        b[i] = (uint8_t)(v >> (8 * i));
+}
+
+static void put_f64(uint8_t *b, double x)
+{
+    uint64_t v;
+    memcpy(&v, &x, sizeof v);
+    put_u64(b, v);
+}
+
+static void nav_send_truth(plant_state *s, uint64_t stamp_ns, const double p[][3],
+                           const double q[][4], const uint32_t *status)
+{
+    uint8_t buf[TRUTH_HEADER + NAV_BODIES * TRUTH_RECORD];
+    put_u32(buf, TRUTH_MAGIC);
+    put_u16(buf + 4, TRUTH_VERSION);
+    put_u16(buf + 6, NAV_BODIES);
+    put_u64(buf + 8, stamp_ns);
+    for (int b = 0; b < NAV_BODIES; b++) {
+        uint8_t *r = buf + TRUTH_HEADER + b * TRUTH_RECORD;
+        put_u32(r, (uint32_t)b);
+        put_u32(r + 4, (status[b] & HAL_NAV_B_VALID) ? 1u : 0u);
+        for (int i = 0; i < 3; i++)
+            put_f64(r + 8 + 8 * i, p[b][i]);
+        for (int i = 0; i < 4; i++)
+            put_f64(r + 32 + 8 * i, q[b][i]);
+    }
+    ssize_t n = sendto(s->truth_fd, buf, sizeof buf, MSG_DONTWAIT, (const struct sockaddr *)&s->truth_to,
+                       sizeof s->truth_to);
+    if (n == (ssize_t)sizeof buf)
+        s->truth_sent++;
+    else
+        s->truth_failed++;
+}
+
 /* The camera takes frame n at n / rate; here at the first step at or after
- * that time, from that step's current kinematics (up to one step late). */
+ * that time, from that step's current kinematics (up to one step late).
+ * Per body: in the volume? on an unobstructed line of sight (or an injected
+ * occlusion)? then the pose with noise: Gaussian on each position axis,
+ * sigma = nav_sigma / sqrt(3), so that nav_sigma is the 3D RMS the data
+ * sheets quote; the orientation is exact. */
 static void nav_capture_frame(plant_state *s)
 {
     nav_capture *c = &s->nav_ring[s->nav_count % NAV_RING];
+    double truth_p[NAV_BODIES][3], truth_q[NAV_BODIES][4];
     c->stamp_ns = plant_ns(s);
-    nav_pose(s, s->tool_marker, c->p[NAV_TOOL], c->q[NAV_TOOL]);
-    nav_pose(s, s->patient_marker, c->p[NAV_PATIENT], c->q[NAV_PATIENT]);
-    for (int b = 0; b < 2; b++)
+    double sig = s->nav_sigma / sqrt(3.0);
+    for (int b = 0; b < NAV_BODIES; b++) {
+        nav_pose(s, s->nav_site[b], truth_p[b], truth_q[b]);
+        uint32_t st = nav_volume(truth_p[b]);
+        if ((st & HAL_NAV_B_VALID) &&
+            ((s->inj_nav_occluded & (1u << b)) || nav_occluded(s, s->nav_site[b])))
+            st = HAL_NAV_B_MISSING;
+        c->status[b] = st;
+        mju_copy4(c->q[b], truth_q[b]);
+        /* the noise is drawn for every body in every frame, seen or not, so
+         * that one body's visibility leaves the others' noise alone */
         for (int i = 0; i < 3; i++)
-            c->p[b][i] += s->nav_sigma * rng_gauss(&s->rng_nav);
+            c->p[b][i] = truth_p[b][i] + sig * rng_gauss(&s->rng_nav);
+    }
+    if (s->truth_fd >= 0)
+        nav_send_truth(s, c->stamp_ns, truth_p, truth_q, c->status);
     s->nav_count++;
     s->nav_next_ns = sec_to_ns((double)s->nav_count / s->nav_rate);
+}
+
+/* ---- Patient ---------------------------------------------------------------------- */
+
+static double patient_breath(const patient_motion *pm, uint64_t now)
+{
+    if (pm->amp == 0.0)
+        return 0.0;
+    double t = (double)(now - pm->breathe_t0_ns) * 1e-9;
+    return pm->amp * sin(2.0 * M_PI * pm->hz * t);
+}
+
+/* The motion so far, folded into shift, so that a change of law starts
+ * where the patient is (no jump but for SHIFT and POSE). */
+static void patient_fold(patient_motion *pm, uint64_t now)
+{
+    double t = (double)(now - pm->drift_t0_ns) * 1e-9;
+    double b = patient_breath(pm, now);
+    for (int i = 0; i < 3; i++)
+        pm->shift[i] += pm->drift_v[i] * t + pm->normal[i] * b;
+    pm->drift_t0_ns = now;
+    pm->breathe_t0_ns = now;
+}
+
+/* Writes the patient's pose at plant time now into its mocap body. */
+static void patient_apply(plant_state *s, uint64_t now)
+{
+    const patient_motion *pm = &s->patient;
+    double t = (double)(now - pm->drift_t0_ns) * 1e-9;
+    double b = patient_breath(pm, now);
+    double *mp = s->d->mocap_pos + 3 * s->patient_mocap;
+    for (int i = 0; i < 3; i++)
+        mp[i] = pm->p_rest[i] + pm->shift[i] + pm->drift_v[i] * t + pm->normal[i] * b;
+    mju_copy4(s->d->mocap_quat + 4 * s->patient_mocap, pm->q_rest);
+}
+
+static void patient_rest(plant_state *s, const double p[3], const double q[4])
+{
+    patient_motion *pm = &s->patient;
+    uint64_t now = plant_ns(s);
+    mju_copy3(pm->p_rest, p);
+    mju_copy4(pm->q_rest, q);
+    double R[9];
+    mju_quat2Mat(R, q);
+    pm->normal[0] = R[2];
+    pm->normal[1] = R[5];
+    pm->normal[2] = R[8];
+    /* breathing goes on with the new normal, from zero; drift from here */
+    mju_zero3(pm->shift);
+    pm->drift_t0_ns = now;
+    pm->breathe_t0_ns = now;
+    patient_apply(s, now);
+}
+
+/* Roll-pitch-yaw [rad] to w x y z: R = Rz(yaw) Ry(pitch) Rx(roll). */
+static void rpy_quat(const double rpy[3], double q[4])
+{
+    double cr = cos(rpy[0] / 2), sr = sin(rpy[0] / 2);
+    double cp = cos(rpy[1] / 2), sp = sin(rpy[1] / 2);
+    double cy = cos(rpy[2] / 2), sy = sin(rpy[2] / 2);
+    q[0] = cy * cp * cr + sy * sp * sr;
+    q[1] = cy * cp * sr - sy * sp * cr;
+    q[2] = cy * sp * cr + sy * cp * sr;
+    q[3] = sy * cp * cr - cy * sp * sr;
 }
 
 /* ---- The plant step --------------------------------------------------------------- */
@@ -467,6 +690,7 @@ static void plant_step(plant_state *s)
 {
     mjModel *m = s->m;
     mjData *d = s->d;
+    patient_apply(s, plant_ns(s)); /* the mocap pose of this step, before its kinematics */
     mj_step1(m, d);
     if (s->inj_nav_silent > 0)
         s->inj_nav_silent--; /* the camera sees nothing: no frame */
@@ -518,6 +742,33 @@ static void fts_sample(plant_state *s, double dt)
 
 /* ---- open() -------------------------------------------------------------------------- */
 
+/* "A.B.C.D:PORT" into an IPv4 address; 0 or -1. */
+static int parse_truth_addr(const char *a, struct sockaddr_in *to)
+{
+    char host[64];
+    const char *colon = a ? strrchr(a, ':') : NULL;
+    if (!colon || colon == a || (size_t)(colon - a) >= sizeof host)
+        return -1;
+    memcpy(host, a, (size_t)(colon - a));
+    host[colon - a] = '\0';
+    char *end;
+    errno = 0;
+    long port = strtol(colon + 1, &end, 10);
+    if (errno || *end || end == colon + 1 || port < 1 || port > 65535)
+        return -1;
+    memset(to, 0, sizeof *to);
+    to->sin_family = AF_INET;
+    to->sin_port = htons((uint16_t)port);
+    if (strcmp(host, "localhost") == 0)
+        return inet_pton(AF_INET, "127.0.0.1", &to->sin_addr) == 1 ? 0 : -1;
+    return inet_pton(AF_INET, host, &to->sin_addr) == 1 ? 0 : -1;
+}
+
+static int truth_on(const hal_options *o)
+{
+    return o->nav_truth_udp && o->nav_truth_udp[0];
+}
+
 static int check_options(const hal_options *o)
 {
     if (!all_finite(o->q0, HAL_NJ) || !nonneg_finite(o->fts_noise_sigma) ||
@@ -528,6 +779,9 @@ static int check_options(const hal_options *o)
         return HAL_EINVAL;
     double rate = o->nav_rate_hz > 0.0 ? o->nav_rate_hz : plant_cfg.nav_rate_default;
     if (o->nav_latency * rate + 2.0 > NAV_RING)
+        return HAL_EINVAL;
+    struct sockaddr_in to;
+    if (truth_on(o) && parse_truth_addr(o->nav_truth_udp, &to) != 0)
         return HAL_EINVAL;
     return HAL_OK;
 }
@@ -561,7 +815,7 @@ static int model_usable(plant_state *s)
             m->eq_obj2id[s->brake_eq[j]] >= 0)
             return 0;
     }
-    int fs, ts, body;
+    int fs, ts, body, pointer;
     if (!find_id(m, mjOBJ_SENSOR, "ft_force", &fs) || !find_id(m, mjOBJ_SENSOR, "ft_torque", &ts) ||
         !find_id(m, mjOBJ_SITE, "ft_site", &s->ft_site) ||
         !find_id(m, mjOBJ_SITE, "tcp", &s->tcp_site) ||
@@ -569,14 +823,22 @@ static int model_usable(plant_state *s)
         !find_id(m, mjOBJ_SITE, "patient_marker", &s->patient_marker) ||
         !find_id(m, mjOBJ_SITE, "nav_camera", &s->nav_camera) ||
         !find_id(m, mjOBJ_BODY, "handle", &s->handle_body) ||
-        !find_id(m, mjOBJ_BODY, "patient", &body))
+        !find_id(m, mjOBJ_BODY, "patient", &body) ||
+        !find_id(m, mjOBJ_SITE, "pointer_marker", &s->pointer_marker) ||
+        !find_id(m, mjOBJ_BODY, "pointer", &pointer))
         return 0;
     if (m->sensor_dim[fs] != 3 || m->sensor_dim[ts] != 3 || m->body_mocapid[body] < 0 ||
+        m->body_mocapid[pointer] < 0 || m->site_bodyid[s->patient_marker] != body ||
+        m->site_bodyid[s->pointer_marker] != pointer ||
         m->site_bodyid[s->tcp_site] != s->handle_body)
         return 0;
     s->ft_force_adr = m->sensor_adr[fs];
     s->ft_torque_adr = m->sensor_adr[ts];
     s->patient_mocap = m->body_mocapid[body];
+    s->pointer_mocap = m->body_mocapid[pointer];
+    s->nav_site[HAL_NAV_ROBOT] = s->tool_marker;
+    s->nav_site[HAL_NAV_PATIENT] = s->patient_marker;
+    s->nav_site[HAL_NAV_POINTER] = s->pointer_marker;
     return 1;
 }
 
@@ -608,6 +870,8 @@ static void apply_tool(plant_state *s, const hal_options *o)
 
 static void plant_free(plant_state *s)
 {
+    if (s->truth_fd >= 0)
+        close(s->truth_fd);
     render_egl_free(&s->render);
     if (s->d)
         mj_deleteData(s->d);
@@ -641,6 +905,7 @@ static int plant_open(hal_instance *inst, const hal_options *opt)
 
     memset(s, 0, sizeof *s);
     s->fault_joint = -1;
+    s->truth_fd = -1;
     render_egl_init(&s->render);
     char deflt[512], err[512] = "";
     const char *path = o->model_path;
@@ -679,9 +944,20 @@ static int plant_open(hal_instance *inst, const hal_options *opt)
     }
     apply_tool(s, o);
     init_from_options(s, o);
+    if (truth_on(o)) {
+        (void)parse_truth_addr(o->nav_truth_udp, &s->truth_to);
+        s->truth_fd = socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+        if (s->truth_fd < 0) {
+            fprintf(stderr, "mujoco plant: nav_truth_udp: socket: %s\n", strerror(errno));
+            plant_free(s);
+            return HAL_EIO;
+        }
+    }
 
     mj_resetData(s->m, s->d);
     mju_copy(s->d->qpos, o->q0, HAL_NJ);
+    /* the patient rests where the model puts it, still */
+    patient_rest(s, s->d->mocap_pos + 3 * s->patient_mocap, s->d->mocap_quat + 4 * s->patient_mocap);
     mj_forward(s->m, s->d);
     s->opened = 1;
     for (int j = 0; j < HAL_NJ; j++)
@@ -813,13 +1089,18 @@ static int plant_nav_read(hal_instance *inst, hal_nav_frame *f)
         if (k <= s->nav_read_seq)
             break;
         memset(f, 0, sizeof *f);
-        for (int b = 0; b < 2; b++) {
-            mju_copy3(f->body[b].p, c->p[b]);
-            mju_copy4(f->body[b].q, c->q[b]);
-            f->body[b].valid = 1;
-            f->body[b].status = HAL_NAV_B_VALID;
+        for (int b = 0; b < NAV_BODIES; b++) {
+            hal_nav_body *o = &f->body[b];
+            o->status = c->status[b];
+            o->valid = (c->status[b] & HAL_NAV_B_VALID) ? 1 : 0;
+            o->handle = (uint16_t)(b + 1);
+            if (o->valid) {
+                mju_copy3(o->p, c->p[b]);
+                mju_copy4(o->q, c->q[b]);
+                o->rms = s->nav_sigma; /* the marker fit's RMS: the noise's 3D RMS */
+            }
         }
-        f->n_bodies = 2;
+        f->n_bodies = NAV_BODIES;
         f->frame_number = k;
         f->stamp_ns = c->stamp_ns;
         f->seq = k;
@@ -948,12 +1229,85 @@ static int plant_sim_inject(hal_instance *inst, hal_inject_kind kind, int arg)
     case HAL_INJECT_NAV_SILENT:
         s->inj_nav_silent = arg;
         return HAL_OK;
+    case HAL_INJECT_NAV_OCCLUDE:
+        if (arg >= (1 << NAV_BODIES))
+            return HAL_EINVAL;
+        s->inj_nav_occluded = (uint32_t)arg;
+        return HAL_OK;
     case HAL_INJECT_STOP_WRITES:
         s->inj_lost_writes = arg;
         return HAL_OK;
     default:
         return HAL_EINVAL;
     }
+}
+
+/* The patient's motion law (hal.h, hal_patient_op). Each change first
+ * folds the motion so far into the shift, so that the patient goes on from
+ * where it is. */
+static int plant_sim_patient(hal_instance *inst, const hal_patient_cmd *c)
+{
+    plant_state *s = inst->data;
+    const plant_config *cf = &plant_cfg;
+    if (!s->opened)
+        return HAL_ESTATE;
+    if (!c || !all_finite(c->v, 6))
+        return HAL_EINVAL;
+    patient_motion *pm = &s->patient;
+    uint64_t now = plant_ns(s);
+    switch (c->op) {
+    case HAL_PATIENT_STILL:
+        patient_fold(pm, now);
+        pm->amp = 0.0;
+        mju_zero3(pm->drift_v);
+        return HAL_OK;
+    case HAL_PATIENT_BREATHE:
+        if (c->v[0] < 0.0 || c->v[0] > cf->patient_amp_max || c->v[1] < 0.0 ||
+            c->v[1] > cf->patient_hz_max || (c->v[0] > 0.0 && c->v[1] == 0.0))
+            return HAL_EINVAL;
+        patient_fold(pm, now);
+        pm->amp = c->v[0];
+        pm->hz = c->v[1];
+        return HAL_OK;
+    case HAL_PATIENT_DRIFT:
+        if (mju_norm3(c->v) > 0.1) /* 100 mm/s: no drift */
+            return HAL_EINVAL;
+        patient_fold(pm, now);
+        mju_copy3(pm->drift_v, c->v);
+        return HAL_OK;
+    case HAL_PATIENT_SHIFT:
+        if (mju_norm3(c->v) > 1.0)
+            return HAL_EINVAL;
+        mju_addTo3(pm->shift, c->v);
+        return HAL_OK;
+    case HAL_PATIENT_POSE: {
+        double q[4];
+        rpy_quat(c->v + 3, q);
+        patient_rest(s, c->v, q);
+        mju_zero3(pm->drift_v);
+        return HAL_OK;
+    }
+    default:
+        return HAL_EINVAL;
+    }
+}
+
+/* The pointer's tip (its body's origin) at p with orientation q, world
+ * (= base) frame; it stays there until placed again. */
+static int plant_sim_set_pointer(hal_instance *inst, const double p[3], const double q[4])
+{
+    plant_state *s = inst->data;
+    if (!s->opened)
+        return HAL_ESTATE;
+    if (!p || !q || !all_finite(p, 3) || !all_finite(q, 4))
+        return HAL_EINVAL;
+    double qn[4];
+    mju_copy4(qn, q);
+    if (mju_normalize4(qn) < mjMINVAL)
+        return HAL_EINVAL;
+    mju_copy3(s->d->mocap_pos + 3 * s->pointer_mocap, p);
+    mju_copy4(s->d->mocap_quat + 4 * s->pointer_mocap, qn);
+    return HAL_OK;
 }
 
 /* ---- Simulation-only hooks (mujoco_plant.h) --------------------------------------------- */
@@ -969,8 +1323,39 @@ int mujoco_plant_set_patient(hal_instance *inst, const double p[3], const double
     mju_copy4(qn, q);
     if (mju_normalize4(qn) < mjMINVAL)
         return HAL_EINVAL;
-    mju_copy3(s->d->mocap_pos + 3 * s->patient_mocap, p);
-    mju_copy4(s->d->mocap_quat + 4 * s->patient_mocap, qn);
+    patient_rest(s, p, qn);
+    return HAL_OK;
+}
+
+int mujoco_plant_pose(hal_instance *inst, int kind, const char *name, double p[3], double q[4])
+{
+    if (inst != hal_mujoco_instance() || !name || !p || !q || (kind != 0 && kind != 1))
+        return HAL_EINVAL;
+    const plant_state *s = inst->data;
+    if (!s->opened)
+        return HAL_ESTATE;
+    int id = mj_name2id(s->m, kind == 0 ? mjOBJ_BODY : mjOBJ_SITE, name);
+    if (id < 0)
+        return HAL_EINVAL;
+    if (kind == 0) {
+        mju_copy3(p, s->d->xpos + 3 * id);
+        mju_copy4(q, s->d->xquat + 4 * id);
+    } else {
+        mju_copy3(p, s->d->site_xpos + 3 * id);
+        mju_mat2Quat(q, s->d->site_xmat + 9 * id);
+    }
+    return HAL_OK;
+}
+
+int mujoco_plant_truth_stats(hal_instance *inst, uint64_t *sent, uint64_t *failed)
+{
+    if (inst != hal_mujoco_instance() || !sent || !failed)
+        return HAL_EINVAL;
+    const plant_state *s = inst->data;
+    if (!s->opened)
+        return HAL_ESTATE;
+    *sent = s->truth_sent;
+    *failed = s->truth_failed;
     return HAL_OK;
 }
 
@@ -1000,6 +1385,8 @@ static const hal_api plant_api = {
     .sim_true_wrench = plant_sim_true_wrench,
     .render_png = plant_render_png,
     .sim_inject = plant_sim_inject,
+    .sim_patient = plant_sim_patient,
+    .sim_set_pointer = plant_sim_set_pointer,
 };
 
 static hal_instance plant_instance = {

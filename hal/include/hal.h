@@ -169,8 +169,29 @@ typedef enum {
     HAL_INJECT_FTS_STALE = 3,       /* arg: number of control periods without a new sample */
     HAL_INJECT_FTS_NAN = 4,         /* next FT sample is NaN */
     HAL_INJECT_STOP_WRITES = 5,     /* arg: the next arg writes are lost (drive watchdog) */
-    HAL_INJECT_NAV_SILENT = 6       /* arg: control periods without a new camera frame */
+    HAL_INJECT_NAV_SILENT = 6,      /* arg: control periods without a new camera frame */
+    HAL_INJECT_NAV_OCCLUDE = 7      /* arg: bit b set: body b (hal_nav_index) occluded
+                                       (HAL_NAV_B_MISSING) until injected again; 0 clears */
 } hal_inject_kind;
+
+/* The simulated patient's motion (sim_patient; docs/plant.md, "Patient").
+ * The patient's pose is p(t) = p_rest + shift + v_drift (t - t_drift)
+ * + n A sin(2 pi f (t - t_breathe)), orientation that of the rest pose,
+ * where n is the patient's surface normal (the rest pose's z axis). */
+typedef enum {
+    HAL_PATIENT_STILL = 0,          /* breathing and drift stop where they are (the offset so far stays) */
+    HAL_PATIENT_BREATHE = 1,        /* v[0] amplitude A [m] (peak, half of peak to peak),
+                                       v[1] frequency f [Hz]; A = 0 stops breathing */
+    HAL_PATIENT_DRIFT = 2,          /* v[0..2] drift velocity [m/s], base frame (0: stop) */
+    HAL_PATIENT_SHIFT = 3,          /* v[0..2] a sudden displacement [m], base frame, at once */
+    HAL_PATIENT_POSE = 4            /* v[0..2] rest position [m], v[3..5] roll pitch yaw [rad]
+                                       (R = Rz Ry Rx), base frame; shift and drift reset */
+} hal_patient_op;
+
+typedef struct {
+    hal_patient_op op;
+    double v[6];
+} hal_patient_cmd;
 
 /* ---- Instance descriptor ------------------------------------------------------ */
 
@@ -201,6 +222,10 @@ typedef struct {
     /* tool on the handle, for a plant that models it */
     double tool_mass;               /* [kg] */
     double tool_com[3];             /* in the flange frame [m] */
+    /* simulated navigation: where a plant sends its noise-free ground truth,
+     * one UDP datagram per camera frame ("HOST:PORT", IPv4; NULL or "": off;
+     * docs/plant.md, "Ground truth for ndi-sim") */
+    const char *nav_truth_udp;
 } hal_options;
 
 void hal_options_default(hal_options *o);
@@ -222,6 +247,8 @@ typedef struct hal_api {
     int (*sim_true_wrench)(struct hal_instance *inst, double w[6]);          /* (O) */
     int (*render_png)(struct hal_instance *inst, const char *path, int w, int h); /* (O) */
     int (*sim_inject)(struct hal_instance *inst, hal_inject_kind kind, int arg);  /* (O) */
+    int (*sim_patient)(struct hal_instance *inst, const hal_patient_cmd *c);  /* (O) */
+    int (*sim_set_pointer)(struct hal_instance *inst, const double p[3], const double q[4]); /* (O) */
 } hal_api;
 
 typedef struct hal_instance {
@@ -280,6 +307,12 @@ int hal_sim_true_wrench(hal_instance *inst, double w[6]);
 int hal_render_png(hal_instance *inst, const char *path, int w, int h);
 /* Makes a simulated instance show a fault (tests). */
 int hal_sim_inject(hal_instance *inst, hal_inject_kind kind, int arg);
+/* Moves the simulated patient (hal_patient_cmd). Real-time safe.
+ * HAL_OK, HAL_ENOTSUP (no simulated patient), HAL_ESTATE, HAL_EINVAL. */
+int hal_sim_patient(hal_instance *inst, const hal_patient_cmd *c);
+/* Places the simulated pointer: its tip at p [m] with orientation q (w x y z,
+ * normalised here), base frame. HAL_OK, HAL_ENOTSUP, HAL_ESTATE, HAL_EINVAL. */
+int hal_sim_set_pointer(hal_instance *inst, const double p[3], const double q[4]);
 
 const char *hal_strerror(int status);
 

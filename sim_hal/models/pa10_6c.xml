@@ -100,7 +100,11 @@
       2e-7 rad under the arm's full gravity load instead of the 1e-3 rad of
       MuJoCo's default softness.
     navigation: mocap body "patient" (a visual box; moved by writing
-      mocap_pos) with the marker site "patient_marker" on its top; the tool
+      mocap_pos) with the marker site "patient_marker" on its top, the
+      planning (image) frame "patient_image" at a corner of its top face,
+      the fiducial sites "fiducial_1".."fiducial_4" on its top face; mocap
+      body "pointer" (origin = site "pointer_tip", marker "pointer_marker"
+      0.17 m up its axis); the tool
       marker site "tool_marker" on the handle; the camera site "nav_camera"
       (computer-vision convention: z along the line of sight, x to the
       right, y down in the image) at (1.6, -1.0, 1.5) m, looking at
@@ -153,6 +157,28 @@
     <body name="patient" mocap="true" pos="0.65 0 0.2">
       <geom name="patient_v" type="box" size="0.15 0.25 0.1" rgba="0.85 0.65 0.55 1"/>
       <site name="patient_marker" pos="0.05 -0.15 0.1" size="0.012" rgba="1 0.5 0 1"/>
+      <!-- the planning (image) frame of the box: its top face's corner at
+           (-0.15, -0.25, +0.1), x y along the box's edges, z the surface
+           normal (up), as a CT volume's first voxel would be placed. -->
+      <site name="patient_image" pos="-0.15 -0.25 0.1" size="0.006" group="3"
+            rgba="0.2 0.8 0.2 1"/>
+      <!-- four fiducials on the top face (skin markers), not coplanar with
+           the patient marker's centre, not collinear among themselves -->
+      <site name="fiducial_1" pos="0.10 0.18 0.1" size="0.005" rgba="0.1 0.9 0.9 1"/>
+      <site name="fiducial_2" pos="-0.11 0.15 0.1" size="0.005" rgba="0.1 0.9 0.9 1"/>
+      <site name="fiducial_3" pos="-0.09 -0.12 0.1" size="0.005" rgba="0.1 0.9 0.9 1"/>
+      <site name="fiducial_4" pos="0.12 -0.04 0.1" size="0.005" rgba="0.1 0.9 0.9 1"/>
+    </body>
+
+    <!-- pointer: a hand-held navigated probe, a mocap body whose origin is
+         its tip (site "pointer_tip"); the shaft runs 0.15 m along +z, the
+         marker array ("pointer_marker") at its end. Parked beside the box
+         until SET pointer places it. -->
+    <body name="pointer" mocap="true" pos="0.65 -0.4 0.35">
+      <geom name="pointer_v" type="capsule" fromto="0 0 0  0 0 0.15" size="0.004"
+            rgba="0.7 0.7 0.75 1"/>
+      <site name="pointer_tip" pos="0 0 0" size="0.003" rgba="1 0 0 1"/>
+      <site name="pointer_marker" pos="0 0 0.17" size="0.01" rgba="1 0.5 0 1"/>
     </body>
 
     <!-- base: fixed to the world (no joint), frame {0} at the origin.

@@ -954,7 +954,7 @@ TEST(MujocoPlantNav, FramesAt60HzWithTheConfiguredLatency) {
     if (f.stamp_ns < 1000000000u) in_first_second++;
     last_seq = f.seq;
     last_stamp = f.stamp_ns;
-    ASSERT_EQ(f.n_bodies, 2u);
+    ASSERT_EQ(f.n_bodies, 3u);
     EXPECT_EQ(f.body[0].valid, 1);
     EXPECT_EQ(f.body[1].valid, 1);
     for (int i = 0; i < 3; i++) EXPECT_NEAR(f.body[0].p[i], tool(i), 1e-6) << "tool " << i;
@@ -1009,7 +1009,8 @@ TEST(MujocoPlantNav, PoseNoiseAndOrientation) {
     EXPECT_GE(f.body[0].q[0], 0.0);
   }
   EXPECT_NEAR(n / 3, 300, 1);
-  EXPECT_NEAR(std::sqrt(sum2 / n) / 1e-3, 1.0, 0.08);
+  // nav_noise_sigma is the 3D RMS of the position error (sigma / sqrt(3) per axis)
+  EXPECT_NEAR(std::sqrt(sum2 / (n / 3)) / 1e-3, 1.0, 0.08);
 }
 
 // ---------------------------------------------------------------------------
