@@ -539,6 +539,75 @@ static int parse_hand(const tokens *t, int first, proto_text_hand *h, int *next,
     return 0;
 }
 
+/* The simulated patient: still | breathe [A_MM [F_HZ]] | drift VX VY VZ |
+ * shift DX DY DZ | pose X Y Z R P Y (mm, mm/s, Hz, deg), from token
+ * `first`; SI out. */
+static int parse_patient(const tokens *t, int first, proto_text_patient *p, int *next, char *err,
+                         size_t errlen)
+{
+    memset(p, 0, sizeof(*p));
+    if (t->n <= first)
+        ERR("PATIENT needs still, breathe, drift, shift or pose");
+    const char *mode = t->tok[first];
+    double v[6];
+    if (strcasecmp(mode, "still") == 0) {
+        p->op = 0;
+        *next = first + 1;
+    } else if (strcasecmp(mode, "breathe") == 0) {
+        p->op = 1;
+        p->v[0] = 5e-3; /* the defaults: 5 mm at 0.2 Hz */
+        p->v[1] = 0.2;
+        int k = 0;
+        while (k < 2 && first + 1 + k < t->n && proto_text_number(t->tok[first + 1 + k], &v[k]) == 0)
+            k++;
+        if (k >= 1)
+            p->v[0] = v[0] * 1e-3;
+        if (k >= 2)
+            p->v[1] = v[1];
+        *next = first + 1 + k;
+    } else if (strcasecmp(mode, "drift") == 0 || strcasecmp(mode, "shift") == 0) {
+        p->op = strcasecmp(mode, "drift") == 0 ? 2 : 3;
+        if (need_nums(t, first + 1, 3, v, err, errlen, p->op == 2 ? "PATIENT drift" : "PATIENT shift") != 0)
+            return -1;
+        for (int i = 0; i < 3; i++)
+            p->v[i] = v[i] * 1e-3;
+        *next = first + 4;
+    } else if (strcasecmp(mode, "pose") == 0) {
+        p->op = 4;
+        if (need_nums(t, first + 1, 6, v, err, errlen, "PATIENT pose") != 0)
+            return -1;
+        for (int i = 0; i < 3; i++) {
+            p->v[i] = v[i] * 1e-3;
+            p->v[3 + i] = v[3 + i] * DEG;
+        }
+        *next = first + 7;
+    } else {
+        ERR("PATIENT: unknown motion '%s' (still, breathe, drift, shift, pose)", mode);
+    }
+    for (int i = 0; i < 6; i++)
+        if (!isfinite(p->v[i]))
+            ERR("PATIENT: values must be finite");
+    return 0;
+}
+
+/* The pointer's tip: X Y Z ROLL PITCH YAW (mm, deg), from token `first`. */
+static int parse_pointer(const tokens *t, int first, double out[6], int *next, char *err,
+                         size_t errlen)
+{
+    double v[6];
+    if (need_nums(t, first, 6, v, err, errlen, "POINTER") != 0)
+        return -1;
+    for (int i = 0; i < 3; i++) {
+        out[i] = v[i] * 1e-3;
+        out[3 + i] = v[3 + i] * DEG;
+    }
+    for (int i = 0; i < 6; i++)
+        if (!isfinite(out[i]))
+            ERR("POINTER: values must be finite");
+    *next = first + 6;
+    return 0;
+}
+
 static int parse_cmd_tokens(tokens *t, proto_command *c, char *err, size_t errlen)
 {
     memset(c, 0, sizeof(*c));
@@ -636,7 +705,7 @@ static int parse_cmd_tokens(tokens *t, proto_command *c, char *err, size_t errle
     } else if (strcasecmp(name, "SET") == 0) {
         c->kind = PROTO_CMD_SET;
         if (t->n < 2)
-            ERR("SET needs a variable: ik, tcp, tool, hand");
+            ERR("SET needs a variable: ik, tcp, tool, hand, patient, pointer");
         const char *var = t->tok[1];
         if (strcasecmp(var, "ik") == 0) {
             c->u.set.var = PROTO_VAR_IK;
@@ -674,6 +743,20 @@ static int parse_cmd_tokens(tokens *t, proto_command *c, char *err, size_t errle
             for (int i = 0; i < 6; i++)
                 c->u.set.v[1 + i] = h.wrench[i];
             c->u.set.v[7] = h.switch_pressed;
+        } else if (strcasecmp(var, "patient") == 0) {
+            /* the simulated patient, the syntax of a PATIENT line */
+            proto_text_patient p;
+            if (parse_patient(t, 2, &p, &next, err, errlen) != 0)
+                return -1;
+            c->u.set.var = PROTO_VAR_PATIENT;
+            c->u.set.v[0] = p.op;
+            for (int i = 0; i < 6; i++)
+                c->u.set.v[1 + i] = p.v[i];
+        } else if (strcasecmp(var, "pointer") == 0) {
+            /* the simulated pointer, the syntax of a POINTER line */
+            c->u.set.var = PROTO_VAR_POINTER;
+            if (parse_pointer(t, 2, c->u.set.v, &next, err, errlen) != 0)
+                return -1;
         } else {
             ERR("SET: unknown variable '%s'", var);
         }
@@ -713,5 +796,19 @@ int proto_text_hand_words(char *const *words, int n, int first, proto_text_hand 
 {
     tokens t = { words, n };
     return parse_hand(&t, first, h, next, err, errlen);
+}
+
+int proto_text_patient_words(char *const *words, int n, int first, proto_text_patient *p, int *next,
+                             char *err, size_t errlen)
+{
+    tokens t = { words, n };
+    return parse_patient(&t, first, p, next, err, errlen);
+}
+
+int proto_text_pointer_words(char *const *words, int n, int first, double out[6], int *next,
+                             char *err, size_t errlen)
+{
+    tokens t = { words, n };
+    return parse_pointer(&t, first, out, next, err, errlen);
 }
 

@@ -51,6 +51,21 @@ typedef struct {
 int proto_text_hand_words(char *const *words, int n, int first, proto_text_hand *h, int *next,
                           char *err, size_t errlen);
 
+/* The simulated patient (docs/scenario.md), the words from `first`:
+ *   still | breathe [A_MM [F_HZ]] (default 5 mm, 0.2 Hz) | drift VX VY VZ (mm/s)
+ *   | shift DX DY DZ (mm) | pose X Y Z ROLL PITCH YAW (mm, deg), base frame.
+ * op: the hal_patient_op value (0 still .. 4 pose); v in SI (m, Hz, m/s, rad). */
+typedef struct {
+    int op;
+    double v[6];
+} proto_text_patient;
+int proto_text_patient_words(char *const *words, int n, int first, proto_text_patient *p, int *next,
+                             char *err, size_t errlen);
+/* The simulated pointer's tip: X Y Z ROLL PITCH YAW (mm, deg), base frame,
+ * from `first`; pose in SI (m, rad). */
+int proto_text_pointer_words(char *const *words, int n, int first, double pose[6], int *next,
+                             char *err, size_t errlen);
+
 /* Splits a line at blanks in place: the number of words (at most max). */
 int proto_text_split(char *line, char **words, int max);
 /* A number in C syntax with nothing after it: 0, or -1 (NaN and Inf are

@@ -174,7 +174,7 @@ typedef struct {
     char reason[PROTO_REASON_MAX];
 } proto_ack;
 
-/* TEL_ROB and TEL_FTS (one struct for both; each entry uses its fields). */
+/* TEL_ROB, TEL_FTS and TEL_NAV (one struct for all; each entry uses its fields). */
 typedef struct {
     uint64_t tick;
     double t;
@@ -187,6 +187,12 @@ typedef struct {
     uint8_t gvf_comp, switches;
     double wrench[6];
     double wrench_sensor[6];
+    /* TEL_NAV: the newest camera frame, camera frame, hal_nav_index order */
+    uint32_t nav_seq, nav_frame;
+    double nav_stamp;                      /* capture time, executive clock [s] */
+    uint32_t nav_status[3];                /* hal_nav_body_bits */
+    double robot_p[3], robot_q[4], patient_p[3], patient_q[4], pointer_p[3], pointer_q[4];
+    double nav_rms[3];                     /* [m] */
 } proto_telemetry;
 
 /* ---- names ------------------------------------------------------------------------ */

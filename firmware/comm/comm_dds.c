@@ -353,6 +353,11 @@ void comm_dds_on_sample(void *user, const telemetry_sample *s)
         d->have_wrench = 1;
         publish_tel(d, 1, s);
     }
+    /* HPL-NAV: one packet per new camera frame (nav_seq 0: none yet) */
+    if (s->nav_seq != 0 && s->nav_seq != d->last_nav_seq) {
+        d->last_nav_seq = s->nav_seq;
+        publish_tel(d, 2, s);
+    }
 }
 
 /* ---- the CPM --------------------------------------------------------------------------------- */

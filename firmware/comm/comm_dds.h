@@ -100,7 +100,8 @@ typedef struct {
     uint64_t lost[COMM_LOST_MAX];
     int nlost;
     uint32_t lost_pending_host;     /* a host-lost the full queue could not take yet */
-    uint32_t tel_count[2];
+    uint32_t tel_count[3];              /* per task loop: TEL_ROB, TEL_FTS, TEL_NAV */
+    uint32_t last_nav_seq;              /* TEL_NAV: the last frame sent */
     uint32_t fts_divider;
     double last_wrench[6];
     int have_wrench;

@@ -157,13 +157,40 @@ cmd_error cpm_handle(cpm *c, const command *cmd, ack *fail)
             if (sqrt(v[1] * v[1] + v[2] * v[2] + v[3] * v[3]) > CPM_HAND_MAX_FORCE ||
                 sqrt(v[4] * v[4] + v[5] * v[5] + v[6] * v[6]) > CPM_HAND_MAX_TORQUE)
                 return refuse(c, cmd, fail, ERR_BAD_ARGUMENT, "SET hand: above 200 N or 20 N m");
+        } else if (cmd->u.set.var == VAR_PATIENT) {
+            const double *v = cmd->u.set.v;
+            if (!rt->hal->api->sim_patient)
+                return refuse(c, cmd, fail, ERR_NOT_AVAILABLE,
+                              "SET patient: only on a simulated plant with a patient (mujoco)");
+            double n3 = sqrt(v[1] * v[1] + v[2] * v[2] + v[3] * v[3]);
+            if (v[0] != floor(v[0]) || v[0] < HAL_PATIENT_STILL || v[0] > HAL_PATIENT_POSE)
+                return refuse(c, cmd, fail, ERR_BAD_ARGUMENT,
+                              "SET patient: op is 0 still, 1 breathe, 2 drift, 3 shift, 4 pose");
+            if (v[0] == HAL_PATIENT_BREATHE &&
+                (v[1] < 0.0 || v[1] > 0.1 || v[2] < 0.0 || v[2] > 5.0 || (v[1] > 0.0 && v[2] == 0.0)))
+                return refuse(c, cmd, fail, ERR_BAD_ARGUMENT,
+                              "SET patient breathe: amplitude 0..100 mm at 0 < f <= 5 Hz");
+            if (v[0] == HAL_PATIENT_DRIFT && n3 > 0.1)
+                return refuse(c, cmd, fail, ERR_BAD_ARGUMENT, "SET patient drift: above 100 mm/s");
+            if (v[0] == HAL_PATIENT_SHIFT && n3 > 1.0)
+                return refuse(c, cmd, fail, ERR_BAD_ARGUMENT, "SET patient shift: above 1000 mm");
+            if (v[0] == HAL_PATIENT_POSE && n3 > 3.0)
+                return refuse(c, cmd, fail, ERR_BAD_ARGUMENT, "SET patient pose: farther than 3 m");
+        } else if (cmd->u.set.var == VAR_POINTER) {
+            const double *v = cmd->u.set.v;
+            if (!rt->hal->api->sim_set_pointer)
+                return refuse(c, cmd, fail, ERR_NOT_AVAILABLE,
+                              "SET pointer: only on a simulated plant with a pointer (mujoco)");
+            if (sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) > 3.0)
+                return refuse(c, cmd, fail, ERR_BAD_ARGUMENT, "SET pointer: farther than 3 m");
         } else if (cmd->u.set.var != VAR_IK) {
             return refuse(c, cmd, fail, ERR_BAD_ARGUMENT, "SET: unknown variable");
         }
         break;
     case CMD_GET:
         if (cmd->u.get.var <= VAR_NONE || cmd->u.get.var >= VAR__COUNT ||
-            cmd->u.get.var == VAR_TOOL || cmd->u.get.var == VAR_IK || cmd->u.get.var == VAR_HAND)
+            cmd->u.get.var == VAR_TOOL || cmd->u.get.var == VAR_IK || cmd->u.get.var == VAR_HAND ||
+            cmd->u.get.var == VAR_PATIENT || cmd->u.get.var == VAR_POINTER)
             return refuse(c, cmd, fail, ERR_BAD_ARGUMENT, "GET: unknown variable");
         break;
     case CMD_INIT: {

@@ -263,8 +263,10 @@ void cpm_ack_from_wire(const proto_ack *w, ack *a)
 
 #define TEL_FIELDS(X)                                                                   \
     X(tick) X(t) X(state) X(substate) X(servo_on) X(brakes_released) X(faults) X(safety) \
-    X(drive_bits) X(last_seq) X(vf_e_pos) X(vf_e_ori) X(gvf_flags) X(gvf_comp) X(switches)
-#define TEL_ARRAYS(X) X(q) X(qd) X(qd_cmd) X(q_ref) X(tcp_p) X(tcp_q) X(tcp_ref) X(wrench) X(wrench_sensor)
+    X(drive_bits) X(last_seq) X(vf_e_pos) X(vf_e_ori) X(gvf_flags) X(gvf_comp) X(switches)  \
+    X(nav_seq) X(nav_frame) X(nav_stamp)
+#define TEL_ARRAYS(X) X(q) X(qd) X(qd_cmd) X(q_ref) X(tcp_p) X(tcp_q) X(tcp_ref) X(wrench) X(wrench_sensor) \
+    X(nav_status) X(robot_p) X(robot_q) X(patient_p) X(patient_q) X(pointer_p) X(pointer_q) X(nav_rms)
 
 #define TEL_SAME(m) SAME_SIZE(telemetry_sample, proto_telemetry, m);
 TEL_FIELDS(TEL_SAME)

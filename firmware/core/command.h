@@ -75,6 +75,10 @@ typedef enum {
     VAR_HAND = 8,       /* SET: the simulated surgeon's hand (a simulated plant only):
                            v[0] mode (0 off, 1 wrench), v[1..6] wrench at the TCP,
                            base frame [N, N m], v[7] enabling switches (bits 0, 1) */
+    VAR_PATIENT = 9,    /* SET: the simulated patient's motion (a plant with a patient only):
+                           v[0] hal_patient_op, v[1..6] its values (hal.h, SI) */
+    VAR_POINTER = 10,   /* SET: the simulated pointer's tip pose: v[0..2] [m], v[3..5]
+                           roll pitch yaw [rad], base frame */
     VAR__COUNT
 } cmd_var;
 

@@ -47,7 +47,7 @@ void config_defaults(modicas_config *c)
     c->fts_noise_sigma = 0.0;
     c->fts_bias_drift = 0.0;
     c->nav_rate_hz = 60.0;
-    c->nav_noise_sigma = 0.0;
+    c->nav_noise_sigma = 0.25e-3; /* the Vicra/Vega data sheets' 0.25 mm 3D RMS */
     c->nav_latency = 0.0;
     for (int i = 0; i < 6; i++) {
         c->q_max[i] = limit_deg[i] * DEG;
@@ -131,6 +131,7 @@ static const key_desc keys[] = {
     { "hal", "instance", K_STRING, OFF(hal), 1, 1, 0, 0, CFG_HAL_NAME_LEN },
     { "hal", "model", K_STRING, OFF(model), 1, 1, 0, 0, CFG_PATH_LEN },
     { "hal", "can", K_STRING, OFF(can_iface), 1, 1, 0, 0, CFG_HAL_NAME_LEN },
+    { "hal", "nav_truth_udp", K_STRING, OFF(nav_truth_udp), 1, 1, 0, 0, CFG_HAL_NAME_LEN },
     { "hal", "can_bitrate", K_INT, OFF(can_bitrate), 1, 1, 10000, 1000000, 0 },
     { "hal", "can_data_bitrate", K_INT, OFF(can_data_bitrate), 1, 1, 0, 12000000, 0 },
     { "hal", "can_restart_ms", K_INT, OFF(can_restart_ms), 1, 1, 0, 60000, 0 },

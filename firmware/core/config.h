@@ -49,6 +49,8 @@ typedef struct {
     char hal[CFG_HAL_NAME_LEN];
     char model[CFG_PATH_LEN];    /* MJCF for the mujoco plant ("" = built-in path) */
     char can_iface[CFG_HAL_NAME_LEN];
+    char nav_truth_udp[CFG_HAL_NAME_LEN]; /* [hal] nav_truth_udp: the plant's ground truth
+                                    to HOST:PORT over UDP ("" = off; docs/plant.md) */
     /* the CAN link as the PC must have it (the service's can-setup brings
      * it up so, modicasd --check-rt checks it) */
     int can_bitrate;             /* [bit/s] */

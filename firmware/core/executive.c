@@ -127,13 +127,20 @@ static void feeder_run(feeder *f, modicas_runtime *rt, cpm *parser, double t, do
         double te = event_time(f, ev, dt);
         if (!(te <= t + 1e-12))
             return;
-        if (ev->kind == EV_HAND || ev->kind == EV_FAULT) {
+        if (ev->kind == EV_HAND || ev->kind == EV_FAULT || ev->kind == EV_PATIENT ||
+            ev->kind == EV_POINTER) {
             rt_sim_event e;
             memset(&e, 0, sizeof(e));
             e.line = ev->line;
             if (ev->kind == EV_HAND) {
                 e.kind = RT_SIM_HAND;
                 e.hand = ev->hand;
+            } else if (ev->kind == EV_PATIENT) {
+                e.kind = RT_SIM_PATIENT;
+                e.patient = ev->patient;
+            } else if (ev->kind == EV_POINTER) {
+                e.kind = RT_SIM_POINTER;
+                memcpy(e.pointer, ev->pointer, sizeof(e.pointer));
             } else {
                 e.kind = RT_SIM_FAULT;
                 e.fault = ev->fault;
@@ -168,6 +175,9 @@ static void drain(modicas_runtime *rt, feeder *f, const exec_options *opt)
         /* what the feeder printed when it called the HAL itself */
         if (e.kind == RT_SIM_FAULT)
             fprintf(stderr, "scenario line %d: FAULT: %s\n", e.line, hal_strerror(e.rc));
+        else if (e.kind == RT_SIM_PATIENT || e.kind == RT_SIM_POINTER)
+            fprintf(stderr, "scenario line %d: %s: %s\n", e.line,
+                    e.kind == RT_SIM_PATIENT ? "PATIENT" : "POINTER", hal_strerror(e.rc));
         else if (opt->verbose)
             fprintf(stderr, "scenario line %d: HAND: %s\n", e.line, hal_strerror(e.rc));
     }

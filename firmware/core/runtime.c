@@ -194,6 +194,18 @@ int runtime_pop_sim_refusal(modicas_runtime *rt, rt_sim_event *e)
     return spsc_pop(&rt->sim_refused_q, e);
 }
 
+/* The simulated pointer's tip at pose (x y z [m], roll pitch yaw [rad],
+ * base frame). A HAL status. */
+static int runtime_sim_pointer(hal_instance *hal, const double pose[6])
+{
+    kin_mat3 R;
+    kin_quat q;
+    kin_rpy_to_rot(pose[3], pose[4], pose[5], &R);
+    kin_rot_to_quat(&R, &q);
+    const double qv[4] = { q.w, q.x, q.y, q.z };
+    return hal_sim_set_pointer(hal, pose, qv);
+}
+
 /* Step 1 of the cycle: the simulated world's events (runtime.h), all that
  * are queued (the queue holds no more than RT_SIM_QUEUE), in their order. */
 static void take_sim_events(modicas_runtime *rt)
@@ -205,6 +217,10 @@ static void take_sim_events(modicas_runtime *rt)
             rc = hal_sim_set_hand(rt->hal, &e.hand);
         else if (e.kind == RT_SIM_FAULT)
             rc = hal_sim_inject(rt->hal, e.fault, e.fault_arg);
+        else if (e.kind == RT_SIM_PATIENT)
+            rc = hal_sim_patient(rt->hal, &e.patient);
+        else if (e.kind == RT_SIM_POINTER)
+            rc = runtime_sim_pointer(rt->hal, e.pointer);
         if (rc != HAL_OK) {
             e.rc = rc;
             (void)spsc_push(&rt->sim_refused_q, &e); /* full: dropped (runtime.h) */
@@ -256,6 +272,7 @@ int runtime_open(modicas_runtime *rt, const modicas_config *cfg, char *err, size
     o.seed = cfg->seed;
     o.model_path = cfg->model[0] ? rt->cfg.model : NULL;
     o.can_iface = rt->cfg.can_iface;
+    o.nav_truth_udp = rt->cfg.nav_truth_udp[0] ? rt->cfg.nav_truth_udp : NULL;
     o.fts_noise_sigma = cfg->fts_noise_sigma;
     o.fts_bias_drift = cfg->fts_bias_drift;
     o.nav_rate_hz = cfg->nav_rate_hz;
@@ -507,6 +524,31 @@ static void do_set(modicas_runtime *rt, const command *c)
         int rc = hal_sim_set_hand(rt->hal, &h);
         if (rc != HAL_OK) {
             post_ack(rt, ACK_CMD_FAIL, c, ERR_NOT_AVAILABLE, "SET hand: the HAL has no simulated hand");
+            return;
+        }
+        break;
+    }
+    case VAR_PATIENT: {
+        /* the simulated patient, in the cycle like the hand */
+        hal_patient_cmd pc;
+        pc.op = (hal_patient_op)(int)c->u.set.v[0];
+        for (int i = 0; i < 6; i++)
+            pc.v[i] = c->u.set.v[1 + i];
+        int rc = hal_sim_patient(rt->hal, &pc);
+        if (rc != HAL_OK) {
+            post_ack(rt, ACK_CMD_FAIL, c, rc == HAL_EINVAL ? ERR_BAD_ARGUMENT : ERR_NOT_AVAILABLE,
+                     rc == HAL_EINVAL ? "SET patient: refused by the plant"
+                                      : "SET patient: the HAL has no simulated patient");
+            return;
+        }
+        break;
+    }
+    case VAR_POINTER: {
+        int rc = runtime_sim_pointer(rt->hal, c->u.set.v);
+        if (rc != HAL_OK) {
+            post_ack(rt, ACK_CMD_FAIL, c, rc == HAL_EINVAL ? ERR_BAD_ARGUMENT : ERR_NOT_AVAILABLE,
+                     rc == HAL_EINVAL ? "SET pointer: refused by the plant"
+                                      : "SET pointer: the HAL has no simulated pointer");
             return;
         }
         break;
@@ -943,6 +985,24 @@ int runtime_cycle(modicas_runtime *rt)
         s.gvf_comp = (uint8_t)(rt->rob.ginfo.comp_pos | (rt->rob.ginfo.comp_ori << 4));
     }
     s.switches = rt->fts.out.switches;
+    if (rt->nav.frames > 0) {
+        /* HPL-NAV's newest frame, for TEL_NAV (sent when nav_seq changes) */
+        const hal_nav_frame *nf = &rt->nav.last;
+        s.nav_seq = nf->seq;
+        s.nav_frame = nf->frame_number;
+        s.nav_stamp = (double)nf->stamp_ns * 1e-9;
+        double *pp[3] = { s.robot_p, s.patient_p, s.pointer_p };
+        double *qq[3] = { s.robot_q, s.patient_q, s.pointer_q };
+        for (int b = 0; b < 3; b++) {
+            const hal_nav_body *nb = &nf->body[b];
+            s.nav_status[b] = nb->status;
+            s.nav_rms[b] = nb->rms;
+            if (nb->valid) {
+                memcpy(pp[b], nb->p, sizeof(nb->p));
+                memcpy(qq[b], nb->q, sizeof(nb->q));
+            }
+        }
+    }
     spsc_push_overwrite(&rt->tel_q, &s);
     snapshot_publish(rt);
 

@@ -120,7 +120,7 @@ typedef struct snapshot_lock_s {
  * the feeder runs in another thread), and a line of tick N acts in cycle N
  * as it did when the feeder called the HAL itself (--clock sim). What the
  * HAL refuses comes back through sim_refused_q (runtime_pop_sim_refusal). */
-typedef enum { RT_SIM_HAND = 1, RT_SIM_FAULT = 2 } rt_sim_kind;
+typedef enum { RT_SIM_HAND = 1, RT_SIM_FAULT = 2, RT_SIM_PATIENT = 3, RT_SIM_POINTER = 4 } rt_sim_kind;
 
 typedef struct {
     rt_sim_kind kind;
@@ -129,6 +129,8 @@ typedef struct {
     hal_hand hand;                  /* RT_SIM_HAND: hal_sim_set_hand */
     hal_inject_kind fault;          /* RT_SIM_FAULT: hal_sim_inject(fault, fault_arg) */
     int fault_arg;
+    hal_patient_cmd patient;        /* RT_SIM_PATIENT: hal_sim_patient */
+    double pointer[6];              /* RT_SIM_POINTER: tip x y z [m], roll pitch yaw [rad], base */
 } rt_sim_event;
 
 #define RT_CMD_QUEUE 64

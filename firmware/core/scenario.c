@@ -116,6 +116,27 @@ static int parse_line(char *line, scenario_event *ev, char *err, size_t errlen)
             ERR("HAND: unexpected '%s'", rest.tok[next]);
         return 0;
     }
+    if (strcasecmp(rest.tok[0], "PATIENT") == 0) {
+        proto_text_patient p;
+        int next = 0;
+        if (proto_text_patient_words(rest.tok, rest.n, 1, &p, &next, err, errlen) != 0)
+            return -1;
+        if (next < rest.n)
+            ERR("PATIENT: unexpected '%s'", rest.tok[next]);
+        ev->kind = EV_PATIENT;
+        ev->patient.op = (hal_patient_op)p.op;
+        memcpy(ev->patient.v, p.v, sizeof(ev->patient.v));
+        return 0;
+    }
+    if (strcasecmp(rest.tok[0], "POINTER") == 0) {
+        int next = 0;
+        if (proto_text_pointer_words(rest.tok, rest.n, 1, ev->pointer, &next, err, errlen) != 0)
+            return -1;
+        if (next < rest.n)
+            ERR("POINTER: unexpected '%s'", rest.tok[next]);
+        ev->kind = EV_POINTER;
+        return 0;
+    }
     if (strcasecmp(rest.tok[0], "HOST") == 0) {
         double h;
         if (rest.n != 2 || num(rest.tok[1], &h) != 0 || !(h >= 0 && h <= 4294967295.0) ||
@@ -131,9 +152,11 @@ static int parse_line(char *line, scenario_event *ev, char *err, size_t errlen)
             { "drive", HAL_INJECT_DRIVE_FAULT, 1 }, { "read", HAL_INJECT_READ_ERROR, 1 },
             { "fts-stale", HAL_INJECT_FTS_STALE, 1 }, { "fts-nan", HAL_INJECT_FTS_NAN, 0 },
             { "lose-writes", HAL_INJECT_STOP_WRITES, 1 }, { "nav-silent", HAL_INJECT_NAV_SILENT, 1 },
+            { "nav-occlude", HAL_INJECT_NAV_OCCLUDE, 1 },
         };
         if (rest.n < 2)
-            ERR("FAULT needs a kind: drive, read, fts-stale, fts-nan, lose-writes, nav-silent");
+            ERR("FAULT needs a kind: drive, read, fts-stale, fts-nan, lose-writes, nav-silent, "
+                "nav-occlude");
         for (size_t i = 0; i < sizeof(f) / sizeof(f[0]); i++) {
             if (strcasecmp(rest.tok[1], f[i].name) != 0)
                 continue;

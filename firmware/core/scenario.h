@@ -35,10 +35,19 @@
  *     GVF ...                a guidance virtual fixture (docs/fixtures.md)
  *     TRK ...                (parsed; refused by this build)
  *     HAND off | HAND wrench FX FY FZ MX MY MZ (N, N m) | HAND switch 0|1
+ *     SET patient ... / SET pointer ...
+ *                            the simulated patient and pointer as commands
+ *                            (SET_PATIENT, SET_POINTER), the syntax of the lines below
+ *     PATIENT still | breathe [A_MM [F_HZ]] | drift VX VY VZ | shift DX DY DZ |
+ *     PATIENT pose X Y Z ROLL PITCH YAW
+ *                            the simulated patient's motion (mm, mm/s, Hz, deg;
+ *                            base frame; breathe's defaults 5 mm, 0.2 Hz)
+ *     POINTER X Y Z ROLL PITCH YAW
+ *                            the simulated pointer's tip (mm, deg, base frame)
  *     HOST N                 following commands come from host N (tests of
  *                            the ownership rule)
  *     FAULT drive J | FAULT read N | FAULT fts-stale N | FAULT fts-nan |
- *     FAULT lose-writes N | FAULT nav-silent N
+ *     FAULT lose-writes N | FAULT nav-silent N | FAULT nav-occlude MASK
  *                            a simulated instance shows that fault (tests)
  *
  * Errors name the file, the line and what is wrong; nothing is run from a
@@ -60,7 +69,7 @@ extern "C" {
 #define SCENARIO_MAX_EVENTS 1024
 
 typedef enum { WHEN_TICK, WHEN_TIME, WHEN_AFTER_PREV, WHEN_AFTER_DONE } when_kind;
-typedef enum { EV_COMMAND, EV_HAND, EV_HOST, EV_FAULT } event_kind;
+typedef enum { EV_COMMAND, EV_HAND, EV_HOST, EV_FAULT, EV_PATIENT, EV_POINTER } event_kind;
 
 typedef struct {
     when_kind when;
@@ -72,6 +81,8 @@ typedef struct {
     uint32_t host;          /* EV_HOST */
     hal_inject_kind fault;  /* EV_FAULT */
     int fault_arg;
+    hal_patient_cmd patient; /* EV_PATIENT */
+    double pointer[6];      /* EV_POINTER: tip x y z [m], roll pitch yaw [rad], base frame */
     int line;
 } scenario_event;
 

@@ -46,6 +46,13 @@ typedef struct {
     uint32_t gvf_flags;          /* gvf_info_flags */
     uint8_t gvf_comp;            /* active compensation: position | orientation << 4 */
     uint8_t switches;            /* the handle's enabling switches */
+    /* HPL-NAV's newest camera frame (TEL_NAV; not in the CSV): nav_seq 0 =
+     * none yet; poses in the camera frame, hal_nav_index order */
+    uint32_t nav_seq, nav_frame;
+    double nav_stamp;            /* capture time, executive clock [s] */
+    uint32_t nav_status[3];      /* hal_nav_body_bits */
+    double robot_p[3], robot_q[4], patient_p[3], patient_q[4], pointer_p[3], pointer_q[4];
+    double nav_rms[3];           /* [m] */
 } telemetry_sample;
 
 void telemetry_csv_header(FILE *f);

@@ -47,9 +47,9 @@ struct modicas_client {
     pthread_t drm_thread;
     int drm_running;
     pthread_mutex_t drm_lock;
-    modicas_tel latest[2];
-    int have_latest[2];
-    modicas_drm_stats drm_st[2];
+    modicas_tel latest[MODICAS_TEL_LOOPS];
+    int have_latest[MODICAS_TEL_LOOPS];
+    modicas_drm_stats drm_st[MODICAS_TEL_LOOPS];
     modicas_tel_cb cb;
     void *cb_user;
 };
@@ -690,7 +690,7 @@ static void *drm_main(void *arg)
                 if (!info[i].valid_data)
                     continue;
                 const modicas_dds_Telemetry *s = samples[i];
-                if (s->loop > 1)
+                if (s->loop >= MODICAS_TEL_LOOPS)
                     continue;
                 modicas_tel t;
                 memset(&t, 0, sizeof(t));
@@ -762,7 +762,7 @@ int modicas_drm_start(modicas_client *m, int reliable, int depth, modicas_tel_cb
 
 int modicas_drm_latest(modicas_client *m, uint16_t loop, modicas_tel *out)
 {
-    if (!m || loop > 1)
+    if (!m || loop >= MODICAS_TEL_LOOPS)
         return 0;
     pthread_mutex_lock(&m->drm_lock);
     int have = m->have_latest[loop];
@@ -775,7 +775,7 @@ int modicas_drm_latest(modicas_client *m, uint16_t loop, modicas_tel *out)
 void modicas_drm_get_stats(modicas_client *m, uint16_t loop, modicas_drm_stats *st)
 {
     memset(st, 0, sizeof(*st));
-    if (!m || loop > 1)
+    if (!m || loop >= MODICAS_TEL_LOOPS)
         return;
     pthread_mutex_lock(&m->drm_lock);
     *st = m->drm_st[loop];

@@ -89,7 +89,7 @@ typedef struct {
 } modicas_result;
 
 typedef struct {
-    uint16_t loop;              /* 0 TCL-ROB, 1 HPL-FTS */
+    uint16_t loop;              /* 0 TCL-ROB, 1 HPL-FTS, 2 HPL-NAV (TEL_NAV) */
     uint32_t count;             /* per loop; gaps are losses */
     uint32_t dropped;           /* dropped at the source so far */
     double host_time;           /* CLOCK_MONOTONIC when received [s] */
@@ -145,6 +145,12 @@ const double *modicas_reply_get(const modicas_result *res, const char *name, int
  * (best-effort, keep-last depth, default 1). */
 int modicas_drm_start(modicas_client *m, int reliable, int depth, modicas_tel_cb cb, void *user,
                       char *err, size_t errlen);
+/* The task loops with telemetry: 0 TCL-ROB (TEL_ROB), 1 HPL-FTS (TEL_FTS),
+ * 2 HPL-NAV (TEL_NAV: one packet per new camera frame; its fields by name:
+ * "seq", "frame_number", "stamp", "status", "robot_p", "robot_q",
+ * "patient_p", "patient_q", "pointer_p", "pointer_q", "rms"). */
+#define MODICAS_TEL_LOOPS 3
+
 /* The latest packet of a loop: 1 if there is one. */
 int modicas_drm_latest(modicas_client *m, uint16_t loop, modicas_tel *out);
 void modicas_drm_get_stats(modicas_client *m, uint16_t loop, modicas_drm_stats *st);

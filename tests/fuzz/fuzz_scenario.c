@@ -156,6 +156,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         }
         case EV_HAND:
             break;
+        case EV_PATIENT:
+            CHECK(e->patient.op >= HAL_PATIENT_STILL && e->patient.op <= HAL_PATIENT_POSE);
+            for (int k = 0; k < 6; k++)
+                CHECK(isfinite(e->patient.v[k]));
+            break;
+        case EV_POINTER:
+            for (int k = 0; k < 6; k++)
+                CHECK(isfinite(e->pointer[k]));
+            break;
         case EV_FAULT:
             CHECK(e->fault_arg >= 0);
             break;

@@ -208,7 +208,7 @@ TEST(Proto, EveryCommandInstanceRoundTrips) {
     }
     n++;
   }
-  EXPECT_EQ(n, 26);
+  EXPECT_EQ(n, 28);  // SET_PATIENT and SET_POINTER added (issue 11)
 }
 
 TEST(Proto, EveryAckAndTelemetryPacketRoundTrips) {

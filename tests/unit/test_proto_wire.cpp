@@ -213,7 +213,7 @@ TEST(CpmWire, CommandsCrossTheTranslationUnchanged) {
     }
     n++;
   }
-  EXPECT_EQ(n, 26);
+  EXPECT_EQ(n, 28);  // SET_PATIENT and SET_POINTER added (issue 11)
 }
 
 TEST(CpmWire, AcksAndTelemetryCrossUnchanged) {
