@@ -511,10 +511,33 @@ struct Recorder {
   std::FILE *f = nullptr;
   std::mutex mu;
   modicas_tel fts{};                // the latest HPL-FTS sample (fts.entry NULL: none yet)
-  const modicas_mdl_entry *rob = nullptr, *fts_entry = nullptr;
+  const modicas_mdl_entry *rob = nullptr, *fts_entry = nullptr, *nav_entry = nullptr;
   std::atomic<long> rows{0};
   long max_rows = 0;
+  std::FILE *nav_f = nullptr;       // --nav: one row per TEL_NAV packet
+  std::atomic<long> nav_rows{0};
 };
+
+// The TEL_NAV CSV: host_time_s, count, dropped, then every field of the
+// target's TEL_NAV layout in its order, an array field as NAME_0, NAME_1, ...
+void nav_header(std::FILE *f, const proto_layout &l) {
+  std::fprintf(f, "host_time_s,count,dropped");
+  for (int i = 0; i < l.nfields; i++) {
+    if (l.f[i].n == 1)
+      std::fprintf(f, ",%s", l.f[i].name);
+    else
+      for (int k = 0; k < l.f[i].n; k++) std::fprintf(f, ",%s_%d", l.f[i].name, k);
+  }
+  std::fputc('\n', f);
+}
+
+void nav_row(std::FILE *f, const modicas_tel *t) {
+  const proto_layout &l = t->entry->layout;
+  std::fprintf(f, "%.6f,%u,%u", t->host_time, t->count, t->dropped);
+  for (int i = 0; i < l.nfields; i++)
+    for (int k = 0; k < l.f[i].n; k++) std::fprintf(f, ",%.17g", t->v.v[l.f[i].slot + k]);
+  std::fputc('\n', f);
+}
 
 // The telemetry CSV's columns, the target's own (proto/telemetry_columns.def;
 // firmware/core/telemetry.c writes the same names in the same order and
@@ -566,6 +589,14 @@ void record_cb(void *user, const modicas_tel *t) {
     r->fts = *t;
     return;
   }
+  if (t->loop == 2) {  // TEL_NAV: its own file (--nav), never a TEL_ROB row
+    if (r->nav_f && t->entry) {
+      nav_row(r->nav_f, t);
+      r->nav_rows++;
+    }
+    return;
+  }
+  if (t->loop != 0) return;
   if (r->max_rows > 0 && r->rows >= r->max_rows) return;
   std::fprintf(r->f, "%.6f,%u,%u", t->host_time, t->count, t->dropped);
   for (const TelColumn &c : kHostColumns) put_column(r->f, c.loop == 1 ? &r->fts : t, c);
@@ -574,7 +605,8 @@ void record_cb(void *user, const modicas_tel *t) {
   r->rows++;
 }
 
-int do_record(const Global &g, const std::string &out, double duration, long count, bool best_effort) {
+int do_record(const Global &g, const std::string &out, double duration, long count, bool best_effort,
+              const std::string &nav_out) {
   Session s;
   int rc = open_session(g, false, s);
   if (rc != MODICAS_OK) return exit_of(rc);
@@ -584,6 +616,11 @@ int do_record(const Global &g, const std::string &out, double duration, long cou
     const modicas_mdl_entry *e = modicas_mdl_at(s.m, i);
     if (e->cls == PC_TELEMETRY && std::string(e->tag) == "TEL_ROB") r.rob = e;
     if (e->cls == PC_TELEMETRY && std::string(e->tag) == "TEL_FTS") r.fts_entry = e;
+    if (e->cls == PC_TELEMETRY && std::string(e->tag) == "TEL_NAV") r.nav_entry = e;
+  }
+  if (!nav_out.empty() && !r.nav_entry) {
+    report_error(g, MODICAS_E_MDL, "--nav: the target's MDL has no TEL_NAV telemetry");
+    return kExitUsage;
   }
   if (!r.rob || !r.fts_entry) {
     report_error(g, MODICAS_E_MDL, "the target's MDL lacks the TEL_ROB or TEL_FTS telemetry");
@@ -603,6 +640,15 @@ int do_record(const Global &g, const std::string &out, double duration, long cou
     report_error(g, MODICAS_E_USAGE, out + ": " + std::strerror(errno));
     return kExitUsage;
   }
+  if (!nav_out.empty()) {
+    r.nav_f = std::fopen(nav_out.c_str(), "w");
+    if (!r.nav_f) {
+      std::fclose(r.f);
+      report_error(g, MODICAS_E_USAGE, nav_out + ": " + std::strerror(errno));
+      return kExitUsage;
+    }
+    nav_header(r.nav_f, r.nav_entry->layout);
+  }
   std::fprintf(r.f, "host_time_s,count,dropped");
   for (const TelColumn &c : kHostColumns) std::fprintf(r.f, ",%s", c.name);
   for (const TelColumn &c : kColumns) std::fprintf(r.f, ",%s", c.name);
@@ -611,6 +657,7 @@ int do_record(const Global &g, const std::string &out, double duration, long cou
   rc = modicas_drm_start(s.m, best_effort ? 0 : 1, 1000, record_cb, &r, e, sizeof e);
   if (rc != MODICAS_OK) {
     std::fclose(r.f);
+    if (r.nav_f) std::fclose(r.nav_f);
     report_error(g, rc, e);
     return exit_of(rc);
   }
@@ -621,11 +668,13 @@ int do_record(const Global &g, const std::string &out, double duration, long cou
   modicas_drm_stats st;
   modicas_drm_get_stats(s.m, 0, &st);
   std::fclose(r.f);
-  if (g.json)
-    std::cout << json{{"result", "done"}, {"rows", r.rows.load()}, {"received", st.received}, {"lost", st.lost},
-                      {"source_dropped", st.source_dropped}}
-                     .dump()
-              << std::endl;
+  if (r.nav_f) std::fclose(r.nav_f);
+  if (g.json) {
+    json j{{"result", "done"}, {"rows", r.rows.load()}, {"received", st.received}, {"lost", st.lost},
+           {"source_dropped", st.source_dropped}};
+    if (!nav_out.empty()) j["nav_rows"] = r.nav_rows.load();
+    std::cout << j.dump() << std::endl;
+  }
   else
     std::cerr << "modicas record: " << r.rows << " rows to " << out << " (received " << st.received << ", lost "
               << st.lost << ", dropped at the source " << st.source_dropped << ")" << std::endl;
@@ -1161,12 +1210,17 @@ int main(int argc, char **argv) {
   double rec_duration = 0;
   long rec_count = 0;
   bool rec_best_effort = false;
+  std::string rec_nav;
   auto *c_rec = app.add_subcommand("record", "record telemetry to CSV (one row per TCL-ROB packet, SI units)");
   c_rec->add_option("--out", rec_out, "the CSV file")->required();
   c_rec->add_option("--duration", rec_duration, "stop after S seconds (default: at Ctrl-C)")->check(CLI::Range(0.0, 1e9));
   c_rec->add_option("--count", rec_count, "stop after N rows")->check(CLI::Range(0L, 1000000000L));
   c_rec->add_flag("--best-effort", rec_best_effort, "best-effort instead of reliable delivery");
-  c_rec->callback([&] { action = [&] { return do_record(g, rec_out, rec_duration, rec_count, rec_best_effort); }; });
+  c_rec->add_option("--nav", rec_nav,
+                    "also record TEL_NAV (one row per camera frame: every field of the MDL's TEL_NAV, arrays as "
+                    "NAME_0.., SI units, camera frame) to this CSV file");
+  c_rec->callback(
+      [&] { action = [&] { return do_record(g, rec_out, rec_duration, rec_count, rec_best_effort, rec_nav); }; });
 
   std::string run_file;
   auto *c_run = app.add_subcommand("run", "run a script: one command per line in scenario syntax without WHEN\n"
