@@ -1052,8 +1052,11 @@ int main(int argc, char **argv) {
   auto *c_set = app.add_subcommand("set", "SET: ik dls|adjoint | tcp X Y Z ROLL PITCH YAW [mm, deg] | "
                                           "tool MASS_KG COMX COMY COMZ [mm] |\n"
                                           "hand off|wrench FX FY FZ MX MY MZ [N, N m, base frame]|switch 0|1 "
-                                          "(the simulated surgeon; a simulated plant only)");
-  c_set->add_option("VAR", set_var, "ik, tcp, tool or hand")->required();
+                                          "(the simulated surgeon; a simulated plant only) |\n"
+                                          "patient still|breathe [A_MM [F_HZ]]|drift VX VY VZ [mm/s]|shift DX DY DZ "
+                                          "[mm]|pose X Y Z R P Y [mm, deg] | pointer X Y Z R P Y [mm, deg] "
+                                          "(mujoco only)");
+  c_set->add_option("VAR", set_var, "ik, tcp, tool, hand, patient or pointer")->required();
   c_set->add_option("VALUES", set_args, "the values");
   c_set->callback([&] {
     action = [&] {
@@ -1084,7 +1087,20 @@ int main(int argc, char **argv) {
             m{c.u.set.v[4], c.u.set.v[5], c.u.set.v[6]}, sw{c.u.set.v[7]};
         return send_named(g, "SET_HAND", {nv("mode", mode), nv("f", f), nv("m", m), nv("switches", sw)}, false);
       }
-      throw CLI::ValidationError("set", "VAR is ik, tcp, tool or hand");
+      if (set_var == "patient" || set_var == "pointer") {
+        // the simulated patient / pointer (mujoco only): the syntax of a scenario PATIENT / POINTER line
+        std::string line = "SET " + set_var;
+        for (const auto &a : set_args) line += " " + a;
+        proto_command c;
+        char e[256] = "";
+        if (proto_text_command(line.c_str(), &c, e, sizeof e) != 0) throw CLI::ValidationError("set " + set_var, e);
+        const double *v = c.u.set.v;
+        if (set_var == "patient")
+          return send_named(g, "SET_PATIENT", {nv("op", {v[0]}), nv("v", {v[1], v[2], v[3], v[4], v[5], v[6]})},
+                            false);
+        return send_named(g, "SET_POINTER", {nv("p", {v[0], v[1], v[2]}), nv("rpy", {v[3], v[4], v[5]})}, false);
+      }
+      throw CLI::ValidationError("set", "VAR is ik, tcp, tool, hand, patient or pointer");
     };
   });
 
