@@ -50,7 +50,7 @@ void config_defaults(modicas_config *c)
     c->fts_noise_sigma = 0.0;
     c->fts_bias_drift = 0.0;
     c->nav_rate_hz = 60.0;
-    c->nav_noise_sigma = 0.0;
+    c->nav_noise_sigma = 0.25e-3; /* the Vicra/Vega data sheets' 0.25 mm 3D RMS */
     c->nav_latency = 0.0;
     for (int i = 0; i < 6; i++) {
         c->q_max[i] = limit_deg[i] * DEG;
@@ -73,6 +73,7 @@ void config_defaults(modicas_config *c)
     /* [fts]: docs/fts.md gives the reasons for each default */
     c->fts_calib_file[0] = '\0';
     c->fts_tool_file[0] = '\0';
+    c->nav_registration_file[0] = '\0';
     c->fts_sensor[2] = 0.03; /* the plant's ft_site, 30 mm along the flange axis */
     c->fts_mean_samples = 1;
     c->fts_filter_order = 4;
@@ -156,6 +157,7 @@ static const key_desc keys[] = {
     { "hal", "nav_tool_robot", K_STRING, OFF(nav_tool[0]), 1, 1, 0, 0, CFG_PATH_LEN },
     { "hal", "nav_tool_patient", K_STRING, OFF(nav_tool[1]), 1, 1, 0, 0, CFG_PATH_LEN },
     { "hal", "nav_tool_pointer", K_STRING, OFF(nav_tool[2]), 1, 1, 0, 0, CFG_PATH_LEN },
+    { "hal", "nav_truth_udp", K_STRING, OFF(nav_truth_udp), 1, 1, 0, 0, CFG_HAL_NAME_LEN },
     { "hal", "can_bitrate", K_INT, OFF(can_bitrate), 1, 1, 10000, 1000000, 0 },
     { "hal", "can_data_bitrate", K_INT, OFF(can_data_bitrate), 1, 1, 0, 12000000, 0 },
     { "hal", "can_restart_ms", K_INT, OFF(can_restart_ms), 1, 1, 0, 60000, 0 },
@@ -200,6 +202,7 @@ static const key_desc keys[] = {
     D("fts", "range_nm", fts_range_t, 1, 1.0, 0.1, 1000.0),
     D("fts", "stale_ms", fts_stale_time, 1, 1e-3, 0.0, 1000.0),
     D("loops", "hpl_nav_timeout_ms", nav_timeout, 1, 1e-3, 0.0, 10000.0),
+    { "nav", "registration", K_STRING, OFF(nav_registration_file), 1, 1, 0, 0, CFG_PATH_LEN },
     { "control", "ik", K_IK, OFF(ik), 1, 1, 0, 0, 0 },
     D("trk", "kp_pos", trk_kp_pos, 1, 1.0, 0.1, 200.0),
     D("trk", "kp_ori", trk_kp_ori, 1, 1.0, 0.1, 200.0),

@@ -54,6 +54,8 @@ typedef struct {
     char nav[CFG_HAL_NAME_LEN];
     char nav_addr[CFG_PATH_LEN];   /* HOST[:PORT] of an NDI tracker (instance ndi) */
     char nav_tool[3][CFG_PATH_LEN]; /* tool definition files (robot, patient, pointer); "" none */
+    char nav_truth_udp[CFG_HAL_NAME_LEN]; /* [hal] nav_truth_udp: the plant's ground truth
+                                    to HOST:PORT over UDP ("" = off; docs/plant.md) */
     /* the CAN link as the PC must have it (the service's can-setup brings
      * it up so, modicasd --check-rt checks it) */
     int can_bitrate;             /* [bit/s] */
@@ -108,6 +110,8 @@ typedef struct {
     double fts_range_t;          /* [N m] */
     double fts_stale_time;       /* [s] */
     double nav_timeout;          /* [s] HPL-NAV: no camera frame for this long is FAULT_NAV (0: off) */
+    char nav_registration_file[CFG_PATH_LEN]; /* [nav] registration: read at INIT ("" = none;
+                                   firmware/nav/nav_registration.h) */
 
     /* [control] */
     ik_method ik;

@@ -35,6 +35,7 @@ extern "C" {
 }
 
 #include "calibrate_tool.hpp"
+#include "nav_register.hpp"
 
 using json = nlohmann::json;
 
@@ -511,10 +512,33 @@ struct Recorder {
   std::FILE *f = nullptr;
   std::mutex mu;
   modicas_tel fts{};                // the latest HPL-FTS sample (fts.entry NULL: none yet)
-  const modicas_mdl_entry *rob = nullptr, *fts_entry = nullptr;
+  const modicas_mdl_entry *rob = nullptr, *fts_entry = nullptr, *nav_entry = nullptr;
   std::atomic<long> rows{0};
   long max_rows = 0;
+  std::FILE *nav_f = nullptr;       // --nav: one row per TEL_NAV packet
+  std::atomic<long> nav_rows{0};
 };
+
+// The TEL_NAV CSV: host_time_s, count, dropped, then every field of the
+// target's TEL_NAV layout in its order, an array field as NAME_0, NAME_1, ...
+void nav_header(std::FILE *f, const proto_layout &l) {
+  std::fprintf(f, "host_time_s,count,dropped");
+  for (int i = 0; i < l.nfields; i++) {
+    if (l.f[i].n == 1)
+      std::fprintf(f, ",%s", l.f[i].name);
+    else
+      for (int k = 0; k < l.f[i].n; k++) std::fprintf(f, ",%s_%d", l.f[i].name, k);
+  }
+  std::fputc('\n', f);
+}
+
+void nav_row(std::FILE *f, const modicas_tel *t) {
+  const proto_layout &l = t->entry->layout;
+  std::fprintf(f, "%.6f,%u,%u", t->host_time, t->count, t->dropped);
+  for (int i = 0; i < l.nfields; i++)
+    for (int k = 0; k < l.f[i].n; k++) std::fprintf(f, ",%.17g", t->v.v[l.f[i].slot + k]);
+  std::fputc('\n', f);
+}
 
 // The telemetry CSV's columns, the target's own (proto/telemetry_columns.def;
 // firmware/core/telemetry.c writes the same names in the same order and
@@ -566,6 +590,14 @@ void record_cb(void *user, const modicas_tel *t) {
     r->fts = *t;
     return;
   }
+  if (t->loop == 2) {  // TEL_NAV: its own file (--nav), never a TEL_ROB row
+    if (r->nav_f && t->entry) {
+      nav_row(r->nav_f, t);
+      r->nav_rows++;
+    }
+    return;
+  }
+  if (t->loop != 0) return;
   if (r->max_rows > 0 && r->rows >= r->max_rows) return;
   std::fprintf(r->f, "%.6f,%u,%u", t->host_time, t->count, t->dropped);
   for (const TelColumn &c : kHostColumns) put_column(r->f, c.loop == 1 ? &r->fts : t, c);
@@ -574,7 +606,8 @@ void record_cb(void *user, const modicas_tel *t) {
   r->rows++;
 }
 
-int do_record(const Global &g, const std::string &out, double duration, long count, bool best_effort) {
+int do_record(const Global &g, const std::string &out, double duration, long count, bool best_effort,
+              const std::string &nav_out) {
   Session s;
   int rc = open_session(g, false, s);
   if (rc != MODICAS_OK) return exit_of(rc);
@@ -584,6 +617,11 @@ int do_record(const Global &g, const std::string &out, double duration, long cou
     const modicas_mdl_entry *e = modicas_mdl_at(s.m, i);
     if (e->cls == PC_TELEMETRY && std::string(e->tag) == "TEL_ROB") r.rob = e;
     if (e->cls == PC_TELEMETRY && std::string(e->tag) == "TEL_FTS") r.fts_entry = e;
+    if (e->cls == PC_TELEMETRY && std::string(e->tag) == "TEL_NAV") r.nav_entry = e;
+  }
+  if (!nav_out.empty() && !r.nav_entry) {
+    report_error(g, MODICAS_E_MDL, "--nav: the target's MDL has no TEL_NAV telemetry");
+    return kExitUsage;
   }
   if (!r.rob || !r.fts_entry) {
     report_error(g, MODICAS_E_MDL, "the target's MDL lacks the TEL_ROB or TEL_FTS telemetry");
@@ -603,6 +641,15 @@ int do_record(const Global &g, const std::string &out, double duration, long cou
     report_error(g, MODICAS_E_USAGE, out + ": " + std::strerror(errno));
     return kExitUsage;
   }
+  if (!nav_out.empty()) {
+    r.nav_f = std::fopen(nav_out.c_str(), "w");
+    if (!r.nav_f) {
+      std::fclose(r.f);
+      report_error(g, MODICAS_E_USAGE, nav_out + ": " + std::strerror(errno));
+      return kExitUsage;
+    }
+    nav_header(r.nav_f, r.nav_entry->layout);
+  }
   std::fprintf(r.f, "host_time_s,count,dropped");
   for (const TelColumn &c : kHostColumns) std::fprintf(r.f, ",%s", c.name);
   for (const TelColumn &c : kColumns) std::fprintf(r.f, ",%s", c.name);
@@ -611,6 +658,7 @@ int do_record(const Global &g, const std::string &out, double duration, long cou
   rc = modicas_drm_start(s.m, best_effort ? 0 : 1, 1000, record_cb, &r, e, sizeof e);
   if (rc != MODICAS_OK) {
     std::fclose(r.f);
+    if (r.nav_f) std::fclose(r.nav_f);
     report_error(g, rc, e);
     return exit_of(rc);
   }
@@ -621,11 +669,13 @@ int do_record(const Global &g, const std::string &out, double duration, long cou
   modicas_drm_stats st;
   modicas_drm_get_stats(s.m, 0, &st);
   std::fclose(r.f);
-  if (g.json)
-    std::cout << json{{"result", "done"}, {"rows", r.rows.load()}, {"received", st.received}, {"lost", st.lost},
-                      {"source_dropped", st.source_dropped}}
-                     .dump()
-              << std::endl;
+  if (r.nav_f) std::fclose(r.nav_f);
+  if (g.json) {
+    json j{{"result", "done"}, {"rows", r.rows.load()}, {"received", st.received}, {"lost", st.lost},
+           {"source_dropped", st.source_dropped}};
+    if (!nav_out.empty()) j["nav_rows"] = r.nav_rows.load();
+    std::cout << j.dump() << std::endl;
+  }
   else
     std::cerr << "modicas record: " << r.rows << " rows to " << out << " (received " << st.received << ", lost "
               << st.lost << ", dropped at the source " << st.source_dropped << ")" << std::endl;
@@ -913,6 +963,140 @@ int do_calibrate_tool(const Global &g, CalibCli &c) {
   }
   return kExitDone;
 }
+
+// ---- calibrate-nav, register-patient (nav_register.hpp, docs/navigation.md) -------------------
+
+// Puts `section` into FILE (its other sections kept) when --out is given.
+bool write_section(const Global &g, const std::string &tag, const std::string &file, const std::string &name,
+                   const std::string &section) {
+  if (file.empty()) return true;
+  std::string text, why;
+  if (navreg::read_text_file(file, &text, true, &why) != 0 ||
+      navreg::write_text_file(file, navreg::replace_section(text, name, section), &why) != 0) {
+    report_error(g, MODICAS_E_USAGE, tag + ": " + why);
+    return false;
+  }
+  return true;
+}
+
+json pose_json(const navreg::Pose &T) {
+  std::vector<double> R, t;
+  for (int i = 0; i < 3; i++) {
+    for (int j = 0; j < 3; j++) R.push_back(T.R(i, j));
+    t.push_back(T.t(i) * 1e3);
+  }
+  return json{{"R", R}, {"t_mm", t}};
+}
+
+struct CalibNavCli {
+  CalibrateNavOptions o;
+  std::string out;
+};
+
+int do_calibrate_nav(const Global &g, CalibNavCli &c) {
+  Session s;
+  int rc = open_session(g, true, s);
+  if (rc != MODICAS_OK) return exit_of(rc);
+  c.o.verbose = c.o.verbose || !g.json;
+  CalibrateNavResult r;
+  std::string err;
+  rc = calibrate_nav(s.m, c.o, &r, &err);
+  if (rc != MODICAS_OK) {
+    report_error(g, rc, "calibrate-nav: " + err);
+    return exit_of(rc);
+  }
+  if (!write_section(g, "calibrate-nav", c.out, "robot", r.section)) return kExitUsage;
+  const navreg::RobotRegistration &q = r.reg;
+  if (g.json) {
+    json j{{"result", "done"},
+           {"method", q.method},
+           {"T_base_cam", pose_json(q.base_T_cam)},
+           {"T_flange_marker", pose_json(q.flange_T_marker)},
+           {"poses", q.poses},
+           {"planned", r.planned},
+           {"skipped", r.skipped},
+           {"motions", r.motions},
+           {"axis_spread", r.axis_spread},
+           {"residual_mm", q.residual_mm},
+           {"residual_deg", q.residual_deg},
+           {"max_residual_mm", r.fit.max_pos * 1e3},
+           {"check_poses", q.check_poses},
+           {"check_mm", q.check_mm},
+           {"check_deg", q.check_deg},
+           {"check_max_mm", r.check.max_pos * 1e3},
+           {"cross_check_mm", q.cross_check_mm},
+           {"cross_check_deg", q.cross_check_deg},
+           {"target_time_s", r.target_time_s}};
+    if (!c.out.empty()) j["file"] = c.out;
+    std::cout << j.dump() << std::endl;
+  } else {
+    std::printf("hand-eye calibration (Park-Martin): %d poses solved, %d held out, %d skipped of %d, %.1f s\n",
+                q.poses, q.check_poses, r.skipped, r.planned, r.target_time_s);
+    std::printf("  T_flange_marker  t = %8.3f %8.3f %8.3f mm\n", q.flange_T_marker.t.x() * 1e3,
+                q.flange_T_marker.t.y() * 1e3, q.flange_T_marker.t.z() * 1e3);
+    std::printf("  T_base_cam       t = %8.3f %8.3f %8.3f mm\n", q.base_T_cam.t.x() * 1e3, q.base_T_cam.t.y() * 1e3,
+                q.base_T_cam.t.z() * 1e3);
+    std::printf("  residual (rms)   %.3f mm, %.3f deg (max %.3f mm)\n", q.residual_mm, q.residual_deg,
+                r.fit.max_pos * 1e3);
+    std::printf("  held-out check   %.3f mm, %.3f deg (max %.3f mm)\n", q.check_mm, q.check_deg, r.check.max_pos * 1e3);
+    std::printf("  Tsai-Lenz vs Park-Martin (X): %.3f mm, %.4f deg\n", q.cross_check_mm, q.cross_check_deg);
+    if (!c.out.empty()) std::printf("written to %s ([nav] registration = %s)\n", c.out.c_str(), c.out.c_str());
+  }
+  return kExitDone;
+}
+
+struct RegPatientCli {
+  RegisterPatientOptions o;
+  std::string out;
+  std::vector<double> tip_mm;
+};
+
+int do_register_patient(const Global &g, RegPatientCli &c) {
+  if (!c.tip_mm.empty()) c.o.tip_offset = Eigen::Vector3d(c.tip_mm[0], c.tip_mm[1], c.tip_mm[2]) * 1e-3;
+  {
+    std::vector<Fiducial> f;
+    std::string why;
+    if (read_points_file(c.o.points_file, &f, &why) != 0) {
+      report_error(g, MODICAS_E_USAGE, "register-patient: " + why);
+      return kExitUsage;
+    }
+  }
+  Session s;
+  int rc = open_session(g, true, s);
+  if (rc != MODICAS_OK) return exit_of(rc);
+  c.o.verbose = c.o.verbose || !g.json;
+  c.o.in = &std::cin;
+  RegisterPatientResult r;
+  std::string err;
+  rc = register_patient(s.m, c.o, &r, &err);
+  if (rc != MODICAS_OK) {
+    report_error(g, rc, "register-patient: " + err);
+    return exit_of(rc);
+  }
+  if (!write_section(g, "register-patient", c.out, "patient", r.section)) return kExitUsage;
+  const navreg::PatientRegistration &q = r.reg;
+  if (g.json) {
+    json fid = json::array();
+    for (size_t i = 0; i < r.names.size(); i++)
+      fid.push_back(json{{"name", r.names[i]},
+                         {"residual_mm", r.residual_mm[i]},
+                         {"leave_one_out_mm", std::isnan(r.loo_mm[i]) ? json(nullptr) : json(r.loo_mm[i])}});
+    json j{{"result", "done"},       {"method", q.method},           {"T_marker_image", pose_json(q.marker_T_image)},
+           {"fiducials", q.fiducials}, {"fre_mm", q.fre_mm},         {"max_mm", q.max_mm},
+           {"per_fiducial", fid},    {"horn_diff_mm", r.horn_diff_mm}, {"horn_diff_deg", r.horn_diff_deg}};
+    if (!c.out.empty()) j["file"] = c.out;
+    std::cout << j.dump() << std::endl;
+  } else {
+    std::printf("paired-point registration (Arun): %d fiducials, FRE %.3f mm (max %.3f mm)\n", q.fiducials, q.fre_mm,
+                q.max_mm);
+    for (size_t i = 0; i < r.names.size(); i++)
+      std::printf("  %-12s residual %.3f mm, left out %.3f mm\n", r.names[i].c_str(), r.residual_mm[i], r.loo_mm[i]);
+    std::printf("  T_marker_image   t = %8.3f %8.3f %8.3f mm\n", q.marker_T_image.t.x() * 1e3,
+                q.marker_T_image.t.y() * 1e3, q.marker_T_image.t.z() * 1e3);
+    if (!c.out.empty()) std::printf("written to %s ([nav] registration = %s)\n", c.out.c_str(), c.out.c_str());
+  }
+  return kExitDone;
+}
 }  // namespace
 
 int main(int argc, char **argv) {
@@ -1030,8 +1214,11 @@ int main(int argc, char **argv) {
   auto *c_set = app.add_subcommand("set", "SET: ik dls|adjoint | tcp X Y Z ROLL PITCH YAW [mm, deg] | "
                                           "tool MASS_KG COMX COMY COMZ [mm] |\n"
                                           "hand off|wrench FX FY FZ MX MY MZ [N, N m, base frame]|switch 0|1 "
-                                          "(the simulated surgeon; a simulated plant only)");
-  c_set->add_option("VAR", set_var, "ik, tcp, tool or hand")->required();
+                                          "(the simulated surgeon; a simulated plant only) |\n"
+                                          "patient still|breathe [A_MM [F_HZ]]|drift VX VY VZ [mm/s]|shift DX DY DZ "
+                                          "[mm]|pose X Y Z R P Y [mm, deg] | pointer X Y Z R P Y [mm, deg] "
+                                          "(mujoco only)");
+  c_set->add_option("VAR", set_var, "ik, tcp, tool, hand, patient or pointer")->required();
   c_set->add_option("VALUES", set_args, "the values");
   c_set->callback([&] {
     action = [&] {
@@ -1062,7 +1249,20 @@ int main(int argc, char **argv) {
             m{c.u.set.v[4], c.u.set.v[5], c.u.set.v[6]}, sw{c.u.set.v[7]};
         return send_named(g, "SET_HAND", {nv("mode", mode), nv("f", f), nv("m", m), nv("switches", sw)}, false);
       }
-      throw CLI::ValidationError("set", "VAR is ik, tcp, tool or hand");
+      if (set_var == "patient" || set_var == "pointer") {
+        // the simulated patient / pointer (mujoco only): the syntax of a scenario PATIENT / POINTER line
+        std::string line = "SET " + set_var;
+        for (const auto &a : set_args) line += " " + a;
+        proto_command c;
+        char e[256] = "";
+        if (proto_text_command(line.c_str(), &c, e, sizeof e) != 0) throw CLI::ValidationError("set " + set_var, e);
+        const double *v = c.u.set.v;
+        if (set_var == "patient")
+          return send_named(g, "SET_PATIENT", {nv("op", {v[0]}), nv("v", {v[1], v[2], v[3], v[4], v[5], v[6]})},
+                            false);
+        return send_named(g, "SET_POINTER", {nv("p", {v[0], v[1], v[2]}), nv("rpy", {v[3], v[4], v[5]})}, false);
+      }
+      throw CLI::ValidationError("set", "VAR is ik, tcp, tool, hand, patient or pointer");
     };
   });
 
@@ -1087,6 +1287,47 @@ int main(int argc, char **argv) {
   c_cal->add_option("--amax", calib.o.amax_deg_s2, "PTP joint acceleration [deg/s^2] (default 40)")
       ->check(CLI::Range(0.1, 500.0));
   c_cal->callback([&] { action = [&] { return do_calibrate_tool(g, calib); }; });
+
+  // calibrate-nav
+  CalibNavCli cnav;
+  auto *c_cnav = app.add_subcommand(
+      "calibrate-nav",
+      "the robot-to-camera registration (hand-eye AX = XB, Park-Martin; docs/navigation.md): INIT/START/UNLOCK\n"
+      "as needed, slow PTPs through N poses around home with the robot's RB in view, the camera averaged at\n"
+      "each; solves on N-K poses, checks on K held out; prints T_flange_marker, T_base_cam and the residuals.");
+  c_cnav->add_option("--poses", cnav.o.poses, "poses in all (default 15)")->check(CLI::Range(4, 200));
+  c_cnav->add_option("--check", cnav.o.check, "of them held out for the check (default 3)")->check(CLI::Range(1, 100));
+  c_cnav->add_option("--out", cnav.out, "write the [robot] section into this registration file (others kept)");
+  c_cnav->add_option("--config", cnav.o.config, "the configuration file modicasd runs with (joint limits)")
+      ->check(CLI::ExistingFile);
+  c_cnav->add_option("--home", cnav.o.home_deg, "move here first [deg] (default: where the arm stands)")->expected(6);
+  c_cnav->add_option("--settle", cnav.o.settle_s, "wait after each move [s] (default 0.5)")->check(CLI::Range(0.0, 60.0));
+  c_cnav->add_option("--frames", cnav.o.frames, "camera frames averaged per pose (default 30)")
+      ->check(CLI::Range(1, 6000));
+  c_cnav->add_option("--vmax", cnav.o.vmax_deg_s, "PTP joint speed [deg/s] (default 20)")->check(CLI::Range(0.1, 90.0));
+  c_cnav->add_option("--amax", cnav.o.amax_deg_s2, "PTP joint acceleration [deg/s^2] (default 40)")
+      ->check(CLI::Range(0.1, 500.0));
+  c_cnav->callback([&] { action = [&] { return do_calibrate_nav(g, cnav); }; });
+
+  // register-patient
+  RegPatientCli rpat;
+  auto *c_rpat = app.add_subcommand(
+      "register-patient",
+      "the patient registration (paired points, Arun; docs/navigation.md): for each fiducial of POINTS_FILE\n"
+      "(lines NAME X Y Z, mm, image frame) touch it with the pointer and press Enter; the tip is read in the\n"
+      "patient RB's frame; prints the FRE and each fiducial's residual and leave-one-out error.");
+  c_rpat->add_option("POINTS_FILE", rpat.o.points_file, "the fiducials' planning coordinates")
+      ->required()
+      ->check(CLI::ExistingFile);
+  c_rpat->add_option("--out", rpat.out, "write the [patient] section into this registration file (others kept)");
+  c_rpat->add_flag("--sim-touch", rpat.o.sim_touch,
+                   "simulated plant only: SET pointer puts the pointer's tip on each fiducial's world position "
+                   "(the '@ WX WY WZ' of its line) instead of waiting for Enter");
+  c_rpat->add_option("--tip", rpat.tip_mm, "the pointer's tip in its reported frame [mm] (default 0 0 0)")
+      ->expected(3);
+  c_rpat->add_option("--frames", rpat.o.frames, "camera frames averaged per fiducial (default 30)")
+      ->check(CLI::Range(1, 6000));
+  c_rpat->callback([&] { action = [&] { return do_register_patient(g, rpat); }; });
 
   // jvel / cvel
   std::vector<std::string> vel_args;
@@ -1211,12 +1452,17 @@ int main(int argc, char **argv) {
   double rec_duration = 0;
   long rec_count = 0;
   bool rec_best_effort = false;
+  std::string rec_nav;
   auto *c_rec = app.add_subcommand("record", "record telemetry to CSV (one row per TCL-ROB packet, SI units)");
   c_rec->add_option("--out", rec_out, "the CSV file")->required();
   c_rec->add_option("--duration", rec_duration, "stop after S seconds (default: at Ctrl-C)")->check(CLI::Range(0.0, 1e9));
   c_rec->add_option("--count", rec_count, "stop after N rows")->check(CLI::Range(0L, 1000000000L));
   c_rec->add_flag("--best-effort", rec_best_effort, "best-effort instead of reliable delivery");
-  c_rec->callback([&] { action = [&] { return do_record(g, rec_out, rec_duration, rec_count, rec_best_effort); }; });
+  c_rec->add_option("--nav", rec_nav,
+                    "also record TEL_NAV (one row per camera frame: every field of the MDL's TEL_NAV, arrays as "
+                    "NAME_0.., SI units, camera frame) to this CSV file");
+  c_rec->callback(
+      [&] { action = [&] { return do_record(g, rec_out, rec_duration, rec_count, rec_best_effort, rec_nav); }; });
 
   std::string run_file;
   auto *c_run = app.add_subcommand("run", "run a script: one command per line in scenario syntax without WHEN\n"

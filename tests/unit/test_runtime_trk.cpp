@@ -45,8 +45,8 @@ bool cameraPose(kin_pose *out) {
 
 std::function<void(modicas_runtime &)> registered() {
   return [](modicas_runtime &rt) {
-    ASSERT_TRUE(cameraPose(&rt.nav_base_T_cam));
-    rt.nav_registered = 1;
+    ASSERT_TRUE(cameraPose(&rt.nav_reg.base_T_cam));
+    rt.nav_reg.has_robot = 1;
   };
 }
 
