@@ -69,7 +69,7 @@ TEST(RuntimeTrk, AStillPatientIsHeldAndStopEndsTheTask) {
   EXPECT_EQ(done->code, ERR_SUPERSEDED) << done->reason;
   // while in TRK the tool stays where it was (the patient does not move)
   int n = 0;
-  Eigen::Vector3d first;
+  Eigen::Vector3d first = Eigen::Vector3d::Zero();
   double drift = 0;
   for (const auto &s : r.tel) {
     if (s.substate != ROB_TRK) continue;
@@ -165,4 +165,108 @@ TEST(RuntimeTrk, APatientTooFarStopsTrackingWithItsReason) {
   for (const auto &s : r.tel)
     if (s.t > done->tick * 1e-3 + 0.5 && s.substate == ROB_HOLD) held = true;
   EXPECT_TRUE(held);
+}
+
+namespace {
+
+// The plant's patient law (docs/plant.md, "Patient"): breathing moves the box
+// by n A sin(2 pi f (t - t_b)) along its surface normal n (up, for the
+// model's box), a pure translation. A tool that keeps its relation to the
+// patient moves by the same displacement: the oracle of the tracking error.
+struct BreathRun {
+  double rms = 0, max = 0, amp = 0;
+  int n = 0;
+  uint32_t faults = 0;
+};
+
+BreathRun breathing(uint8_t compensate, double latency) {
+  const double A = 0.005, f = 0.2, t_b = 1.5, t_end = 11.5;
+  RunResult r = runScenario(
+      "mujoco",
+      std::string(kStart) + "t=1.0 TRK wait\nt=1.5 PATIENT breathe 5 0.2\nt=11.5 STOP\nt=12.0 EXIT\n",
+      [&](modicas_config &c) {
+        c.nav_latency = latency;
+        c.trk_compensate = compensate;
+      },
+      0.0, registered());
+  BreathRun b;
+  EXPECT_EQ(r.error, "");
+  b.faults = r.faults;
+  bool have0 = false;
+  Eigen::Vector3d p0 = Eigen::Vector3d::Zero();
+  double sum2 = 0;
+  for (const auto &s : r.tel) {
+    if (s.substate != ROB_TRK) continue;
+    if (!have0 && s.t < t_b) {
+      p0 = tcp(s);
+      have0 = true;
+    }
+    if (s.t < t_b + 2.0 || s.t > t_end - 0.01) continue;  // after the start transient
+    Eigen::Vector3d want = p0 + Eigen::Vector3d(0, 0, A * std::sin(2 * M_PI * f * (s.t - t_b)));
+    double e = (tcp(s) - want).norm();
+    sum2 += e * e;
+    b.max = std::max(b.max, e);
+    b.amp = std::max(b.amp, std::abs(tcp(s).z() - p0.z()));
+    b.n++;
+  }
+  b.rms = b.n ? std::sqrt(sum2 / b.n) : 1.0;
+  return b;
+}
+
+}  // namespace
+
+TEST(RuntimeTrk, TheToolFollowsABreathingPatient) {
+  // 5 mm at 0.2 Hz, the camera at 60 Hz with 20 ms latency, no noise
+  BreathRun comp = breathing(1, 0.020), raw = breathing(0, 0.020);
+  std::printf("TRK, breathing 5 mm at 0.2 Hz, 20 ms latency: rms %.4f mm max %.4f mm (tool moved "
+              "%.3f mm); without compensation rms %.4f mm max %.4f mm\n",
+              comp.rms * 1e3, comp.max * 1e3, comp.amp * 1e3, raw.rms * 1e3, raw.max * 1e3);
+  EXPECT_EQ(comp.faults, 0u);
+  EXPECT_GT(comp.n, 7000);
+  EXPECT_GT(comp.amp, 0.0045) << "the tool did not follow the patient";
+  EXPECT_LT(comp.rms, 0.3e-3);
+  EXPECT_LT(comp.rms, raw.rms) << "latency compensation did not help";
+}
+
+TEST(RuntimeTrk, AnOccludedPatientMarkerHoldsThenIsAFault) {
+  RunResult r = runScenario("mujoco",
+                            std::string(kStart) +
+                                "t=1.0 TRK wait\nt=1.5 PATIENT breathe 5 0.2\n"
+                                "t=2.0 FAULT nav-occlude 2\nt=4.0 EXIT\n",
+                            {}, 0.0, registered());
+  ASSERT_EQ(r.error, "");
+  EXPECT_TRUE(r.faults & FAULT_NAV) << r.fault_reason;
+  EXPECT_NE(r.fault_reason.find("TRK"), std::string::npos) << r.fault_reason;
+  // between the occlusion (+ hold_after) and the fault (+ hold_fault_s) the
+  // arm holds: its commanded speeds are zero
+  double t_fault = -1;
+  for (const auto &s : r.tel)
+    if ((s.faults & FAULT_NAV) && t_fault < 0) t_fault = s.t;
+  EXPECT_GT(t_fault, 2.0 + 0.1 + 1.0 - 0.05);
+  EXPECT_LT(t_fault, 2.0 + 0.1 + 1.0 + 0.1);
+  for (const auto &s : r.tel) {
+    if (s.t > 2.0 + 0.1 + 0.05 && s.t < t_fault - 0.01 && s.substate == ROB_TRK) {
+      for (int i = 0; i < 6; i++) EXPECT_NEAR(s.qd_cmd[i], 0.0, 1e-3) << "t=" << s.t;
+    }
+  }
+}
+
+TEST(RuntimeTrk, ASuddenShiftStopsTheArmInsteadOfChasing) {
+  RunResult r = runScenario("mujoco",
+                            std::string(kStart) + "t=1.0 TRK wait\nt=1.5 PATIENT shift 0 0 10\nt=3.0 EXIT\n",
+                            {}, 0.0, registered());
+  ASSERT_EQ(r.error, "");
+  const ack *done = r.find(5, ACK_TSK_DONE);
+  ASSERT_NE(done, nullptr);
+  EXPECT_EQ(done->code, ERR_VEL_LIMIT) << done->reason;
+  // the tool did not follow the 10 mm: it stayed within 2 mm of where it was
+  Eigen::Vector3d p0 = Eigen::Vector3d::Zero();
+  bool have = false;
+  double moved = 0;
+  for (const auto &s : r.tel) {
+    if (s.t < 1.4) continue;
+    if (!have) { p0 = tcp(s); have = true; }
+    moved = std::max(moved, (tcp(s) - p0).norm());
+  }
+  EXPECT_LT(moved, 2e-3) << "the arm chased the shift by " << moved * 1e3 << " mm";
 }
