@@ -110,14 +110,13 @@ int trk_sample(trk_state *s, const kin_pose *cam_T_mp, uint64_t stamp_ns)
     kin_pose_mul(&s->base_T_cam, cam_T_mp, &z);
     double dt = ns_to_s((int64_t)(stamp_ns - s->stamp_ns));
     if (!s->have_twist) {
-        /* the second sample: the twist between the two, then the filter */
-        kin_v3_sub(&z.p, &s->base_T_mp.p, &s->v_mp);
-        kin_v3_scale(&s->v_mp, 1.0 / dt, &s->v_mp);
-        rot_residual(&z.R, &s->base_T_mp.R, &s->w_mp);
-        kin_v3_scale(&s->w_mp, 1.0 / dt, &s->w_mp);
-        s->base_T_mp = z;
+        /* the filter starts from the first sample with a zero twist (the
+         * patient at rest when tracking starts): a twist from the first two
+         * noisy samples alone (0.25 mm over 17 ms: 15 mm/s) would throw the
+         * tool off by a millimetre before the filter caught it */
         s->have_twist = 1;
-    } else {
+    }
+    {
         /* alpha-beta filter on position and orientation: predict with the
          * twist, correct by alpha of the residual, the twist by beta/dt */
         kin_pose pred;

@@ -9,7 +9,8 @@
  *   start:  mp_T_tcp = (base_T_cam cam_T_mp)^-1 base_T_tcp      fixed once
  *   cycle:  base_T_mp(now) = base_T_cam cam_T_mp(stamp) extrapolated to now
  *           with the patient's twist: an alpha-beta filter on the samples
- *           (pose and twist; residuals as position and rotation vector)
+ *           (pose and twist, starting at the first sample with zero twist;
+ *           residuals as position and rotation vector)
  *           (latency compensation, clamped to extrap_max seconds)
  *           base_T_des = base_T_mp(now) mp_T_tcp
  *           v = v_ff + kp_pos e_p,  w = w_ff + kp_ori e_r          (5.10)

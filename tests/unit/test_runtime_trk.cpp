@@ -57,8 +57,10 @@ const char *kStart = "@0 INIT\n@1 START\n@2 UNLOCK\n@3 PTP 0 30 90 0 60 0 wait\n
 }  // namespace
 
 TEST(RuntimeTrk, AStillPatientIsHeldAndStopEndsTheTask) {
+  // the camera without noise: the controller's own drift (the noise's
+  // effect is TheToolFollowsABreathingPatient's)
   RunResult r = runScenario("mujoco", std::string(kStart) + "done+0.3 TRK wait\n+2.0 STOP\n+0.5 EXIT\n",
-                            {}, 0.0, registered());
+                            [](modicas_config &c) { c.nav_noise_sigma = 0.0; }, 0.0, registered());
   ASSERT_EQ(r.error, "");
   EXPECT_EQ(r.faults, 0u) << r.fault_reason;
   const uint32_t trk_seq = 5;
@@ -216,7 +218,8 @@ BreathRun breathing(uint8_t compensate, double latency) {
 }  // namespace
 
 TEST(RuntimeTrk, TheToolFollowsABreathingPatient) {
-  // 5 mm at 0.2 Hz, the camera at 60 Hz with 20 ms latency, no noise
+  // 5 mm at 0.2 Hz, the camera at 60 Hz with 20 ms latency and its default
+  // noise (0.25 mm RMS, docs/plant.md)
   BreathRun comp = breathing(1, 0.020), raw = breathing(0, 0.020);
   std::printf("TRK, breathing 5 mm at 0.2 Hz, 20 ms latency: rms %.4f mm max %.4f mm (tool moved "
               "%.3f mm); without compensation rms %.4f mm max %.4f mm\n",
