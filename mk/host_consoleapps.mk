@@ -65,7 +65,7 @@ consoleapps-test: $(BIN)/consoleapps_tests
 # app_*.cpp are in CONSOLE_SRC (host_tools/console/*.cpp); their C logic, the
 # calibrate-tool procedure and jansson are added to the console's link here.
 CONSOLEAPPS_LINK_OBJ := $(CONSOLEAPPS_OBJ) $(OBJ)/host_tools/modicas/calibrate_tool.o \
-                        $(OBJ)/host_tools/modicas/tool_calib.o
+                        $(OBJ)/host_tools/modicas/host_steps.o $(OBJ)/host_tools/modicas/tool_calib.o
 ifdef CONSOLE_BIN
 CONSOLE_OBJ += $(CONSOLEAPPS_LINK_OBJ)
 $(CONSOLE_BIN): $(CONSOLEAPPS_LINK_OBJ) $(CONSOLE_MODEL)

@@ -9,6 +9,7 @@
 #include <mutex>
 #include <thread>
 
+#include "host_steps.hpp"
 #include "target_config.hpp"
 
 extern "C" {
@@ -94,57 +95,11 @@ void on_tel(void *user, const modicas_tel *t) {
   c->samples.push_back(s);
 }
 
-int send_text(modicas_client *m, const std::string &text, bool wait, double timeout, modicas_result *res,
-              std::string *err) {
-  proto_command c;
-  char e[512] = "";
-  if (proto_text_command(text.c_str(), &c, e, sizeof e) != 0) {
-    *err = text + ": " + e;
-    return MODICAS_E_USAGE;
-  }
-  modicas_result r;
-  int rc = modicas_send_command(m, &c, wait ? MODICAS_WAIT : 0, timeout, res ? res : &r, e, sizeof e);
-  if (rc != MODICAS_OK) {
-    const modicas_result &rr = res ? *res : r;
-    *err = text + ": " + (rc == MODICAS_E_REFUSED ? std::string("refused: ") + rr.done.reason : std::string(e));
-  }
-  return rc;
-}
-
 std::string pose_text(const double q[6], double vmax, double amax) {
   char b[256];
   std::snprintf(b, sizeof b, "PTP %.6f %.6f %.6f %.6f %.6f %.6f vmax=%g amax=%g", q[0] / kDeg, q[1] / kDeg,
                 q[2] / kDeg, q[3] / kDeg, q[4] / kDeg, q[5] / kDeg, vmax, amax);
   return b;
-}
-
-// INIT, START, UNLOCK as the state needs.
-int bring_up(modicas_client *m, std::string *err) {
-  modicas_result res;
-  int rc = send_text(m, "GET state", false, 5.0, &res, err);
-  if (rc != MODICAS_OK) return rc;
-  int n = 0;
-  const double *st = modicas_reply_get(&res, "state", &n);
-  const double *faults = modicas_reply_get(&res, "faults", &n);
-  const double *brakes = modicas_reply_get(&res, "brakes_released", &n);
-  if (!st || !faults || !brakes) {
-    *err = "GET state: the reply lacks state / faults / brakes_released";
-    return MODICAS_E_MDL;
-  }
-  if (*faults != 0) {
-    *err = "a fault is latched on the target: RESET it first (modicas reset)";
-    return MODICAS_E_REFUSED;
-  }
-  int state = static_cast<int>(*st);
-  if (state == PROTO_STATE_CONFIG && (rc = send_text(m, "INIT", false, 30.0, nullptr, err)) != MODICAS_OK) return rc;
-  if (state <= PROTO_STATE_WAIT && (rc = send_text(m, "START", false, 10.0, nullptr, err)) != MODICAS_OK) return rc;
-  if (state > PROTO_STATE_RUNNING) {
-    *err = "the target is exiting";
-    return MODICAS_E_REFUSED;
-  }
-  if (static_cast<int>(*brakes) != 0x3f && (rc = send_text(m, "UNLOCK", false, 10.0, nullptr, err)) != MODICAS_OK)
-    return rc;
-  return MODICAS_OK;
 }
 
 }  // namespace
@@ -169,7 +124,7 @@ int calibrate_tool(modicas_client *m, const CalibrateToolOptions &o, CalibrateTo
     return MODICAS_E_USAGE;
   }
 
-  int rc = bring_up(m, err);
+  int rc = host_bring_up(m, true, err);
   if (rc != MODICAS_OK) return rc;
 
   // Home: the given pose (moved to first) or where the arm stands.
@@ -177,11 +132,11 @@ int calibrate_tool(modicas_client *m, const CalibrateToolOptions &o, CalibrateTo
   modicas_result res;
   if (!o.home_deg.empty()) {
     for (int i = 0; i < 6; i++) home[i] = o.home_deg[static_cast<size_t>(i)] * kDeg;
-    if ((rc = send_text(m, pose_text(home, o.vmax_deg_s, o.amax_deg_s2) + " wait", true, o.timeout_s, nullptr,
+    if ((rc = host_send_text(m, pose_text(home, o.vmax_deg_s, o.amax_deg_s2) + " wait", true, o.timeout_s, nullptr,
                         err)) != MODICAS_OK)
       return rc;
   }
-  if ((rc = send_text(m, "GET joints", false, 5.0, &res, err)) != MODICAS_OK) return rc;
+  if ((rc = host_send_text(m, "GET joints", false, 5.0, &res, err)) != MODICAS_OK) return rc;
   int n = 0;
   const double *q_now = modicas_reply_get(&res, "q", &n);
   if (!q_now || n != 6) {
@@ -225,7 +180,7 @@ int calibrate_tool(modicas_client *m, const CalibrateToolOptions &o, CalibrateTo
       const double *target = tool_calib_run_target(&run);
       if (o.verbose) std::fprintf(stderr, "modicas calibrate-tool: pose %d/%d\n", run.pose + 1, plan.n_poses);
       if (o.progress) o.progress(run.pose, plan.n_poses);
-      rc = send_text(m, pose_text(target, o.vmax_deg_s, o.amax_deg_s2) + " wait", true, o.timeout_s, nullptr, err);
+      rc = host_send_text(m, pose_text(target, o.vmax_deg_s, o.amax_deg_s2) + " wait", true, o.timeout_s, nullptr, err);
       if (rc != MODICAS_OK) {
         modicas_drm_stop(m);
         return rc;
@@ -301,6 +256,6 @@ int calibrate_tool(modicas_client *m, const CalibrateToolOptions &o, CalibrateTo
   out->rms_torque = solved.rms_torque;
   out->samples = solved.n;
   // Back home, so that the arm ends where it started.
-  rc = send_text(m, pose_text(home, o.vmax_deg_s, o.amax_deg_s2) + " wait", true, o.timeout_s, nullptr, err);
+  rc = host_send_text(m, pose_text(home, o.vmax_deg_s, o.amax_deg_s2) + " wait", true, o.timeout_s, nullptr, err);
   return rc;
 }

@@ -2,6 +2,8 @@
 // (nav_register.hpp).
 #include "nav_register.hpp"
 
+#include "host_steps.hpp"
+
 #include <array>
 #include <cerrno>
 #include <chrono>
@@ -98,59 +100,11 @@ void on_tel(void *user, const modicas_tel *t) {
   if (c->nav.size() > 2000) c->nav.pop_front();
 }
 
-int send_text(modicas_client *m, const std::string &text, bool wait, double timeout, modicas_result *res,
-              std::string *err) {
-  proto_command c;
-  char e[512] = "";
-  if (proto_text_command(text.c_str(), &c, e, sizeof e) != 0) {
-    *err = text + ": " + e;
-    return MODICAS_E_USAGE;
-  }
-  modicas_result r;
-  int rc = modicas_send_command(m, &c, wait ? MODICAS_WAIT : 0, timeout, res ? res : &r, e, sizeof e);
-  if (rc != MODICAS_OK) {
-    const modicas_result &rr = res ? *res : r;
-    *err = text + ": " + (rc == MODICAS_E_REFUSED ? std::string("refused: ") + rr.done.reason : std::string(e));
-  }
-  return rc;
-}
-
 std::string pose_text(const double q[6], double vmax, double amax) {
   char b[256];
   std::snprintf(b, sizeof b, "PTP %.6f %.6f %.6f %.6f %.6f %.6f vmax=%g amax=%g wait", q[0] / kDeg, q[1] / kDeg,
                 q[2] / kDeg, q[3] / kDeg, q[4] / kDeg, q[5] / kDeg, vmax, amax);
   return b;
-}
-
-// INIT, START (and UNLOCK when the arm moves) as the state needs (as
-// calibrate-tool does).
-int bring_up(modicas_client *m, bool unlock, std::string *err) {
-  modicas_result res;
-  int rc = send_text(m, "GET state", false, 5.0, &res, err);
-  if (rc != MODICAS_OK) return rc;
-  int n = 0;
-  const double *st = modicas_reply_get(&res, "state", &n);
-  const double *faults = modicas_reply_get(&res, "faults", &n);
-  const double *brakes = modicas_reply_get(&res, "brakes_released", &n);
-  if (!st || !faults || !brakes) {
-    *err = "GET state: the reply lacks state / faults / brakes_released";
-    return MODICAS_E_MDL;
-  }
-  if (*faults != 0) {
-    *err = "a fault is latched on the target: RESET it first (modicas reset)";
-    return MODICAS_E_REFUSED;
-  }
-  int state = static_cast<int>(*st);
-  if (state == PROTO_STATE_CONFIG && (rc = send_text(m, "INIT", false, 30.0, nullptr, err)) != MODICAS_OK) return rc;
-  if (state <= PROTO_STATE_WAIT && (rc = send_text(m, "START", false, 10.0, nullptr, err)) != MODICAS_OK) return rc;
-  if (state > PROTO_STATE_RUNNING) {
-    *err = "the target is exiting";
-    return MODICAS_E_REFUSED;
-  }
-  if (unlock && static_cast<int>(*brakes) != 0x3f &&
-      (rc = send_text(m, "UNLOCK", false, 10.0, nullptr, err)) != MODICAS_OK)
-    return rc;
-  return MODICAS_OK;
 }
 
 double halton(int index, int base) {
@@ -245,17 +199,17 @@ int calibrate_nav(modicas_client *m, const CalibrateNavOptions &o, CalibrateNavR
   pa10_kin_params kin;
   pa10_kin_params_default(&kin);  // the flange frame (T06) does not depend on the TCP
 
-  int rc = bring_up(m, true, err);
+  int rc = host_bring_up(m, true, err);
   if (rc != MODICAS_OK) return rc;
   double home[6];
   modicas_result res;
   if (!o.home_deg.empty()) {
     for (int i = 0; i < 6; i++) home[i] = o.home_deg[static_cast<size_t>(i)] * kDeg;
-    if ((rc = send_text(m, pose_text(home, o.vmax_deg_s, o.amax_deg_s2), true, o.timeout_s, nullptr, err)) !=
+    if ((rc = host_send_text(m, pose_text(home, o.vmax_deg_s, o.amax_deg_s2), true, o.timeout_s, nullptr, err)) !=
         MODICAS_OK)
       return rc;
   }
-  if ((rc = send_text(m, "GET joints", false, 5.0, &res, err)) != MODICAS_OK) return rc;
+  if ((rc = host_send_text(m, "GET joints", false, 5.0, &res, err)) != MODICAS_OK) return rc;
   int n = 0;
   const double *q_now = modicas_reply_get(&res, "q", &n);
   if (!q_now || n != 6) {
@@ -295,7 +249,7 @@ int calibrate_nav(modicas_client *m, const CalibrateNavOptions &o, CalibrateNavR
       return MODICAS_E_TIMEOUT;
     }
     if (o.verbose) std::fprintf(stderr, "modicas calibrate-nav: pose %d/%d\n", k + 1, o.poses);
-    if ((rc = send_text(m, pose_text(plan[static_cast<size_t>(k)].data(), o.vmax_deg_s, o.amax_deg_s2), true,
+    if ((rc = host_send_text(m, pose_text(plan[static_cast<size_t>(k)].data(), o.vmax_deg_s, o.amax_deg_s2), true,
                         o.timeout_s, nullptr, err)) != MODICAS_OK)
       return rc;
     double t_arrived = NAN;
@@ -400,7 +354,7 @@ int calibrate_nav(modicas_client *m, const CalibrateNavOptions &o, CalibrateNavR
   out->target_time_s = std::isnan(t_end) ? 0 : t_end - t_begin;
   out->section = navreg::format_robot_section(r);
   // Back home.
-  return send_text(m, pose_text(home, o.vmax_deg_s, o.amax_deg_s2), true, o.timeout_s, nullptr, err);
+  return host_send_text(m, pose_text(home, o.vmax_deg_s, o.amax_deg_s2), true, o.timeout_s, nullptr, err);
 }
 
 // ---- register-patient -----------------------------------------------------------------------
@@ -475,7 +429,7 @@ int register_patient(modicas_client *m, const RegisterPatientOptions &o, Registe
     *err = "no input to wait for Enter on";
     return MODICAS_E_USAGE;
   }
-  int rc = bring_up(m, false, err);
+  int rc = host_bring_up(m, false, err);
   if (rc != MODICAS_OK) return rc;
   Collector col;
   char e[512] = "";
@@ -498,7 +452,7 @@ int register_patient(modicas_client *m, const RegisterPatientOptions &o, Registe
       // SET pointer X Y Z ROLL PITCH YAW (mm, deg, base frame; docs/scenario.md).
       std::snprintf(line, sizeof line, "SET pointer %.6f %.6f %.6f 0 0 0", fd.world.x() * 1e3, fd.world.y() * 1e3,
                     fd.world.z() * 1e3);
-      if ((rc = send_text(m, line, false, 5.0, nullptr, err)) != MODICAS_OK) return rc;
+      if ((rc = host_send_text(m, line, false, 5.0, nullptr, err)) != MODICAS_OK) return rc;
       double t_now = NAN;
       if (!target_now(col, &t_now)) {
         *err = "no telemetry from the target (is it publishing TEL_ROB?)";
