@@ -40,8 +40,10 @@ FUZZ_DEP_can_master := hal/pa10_can.c
 FUZZ_SRC_can_maxis := $(FUZZ_SRC_can_master)
 FUZZ_SRC_scenario := firmware/core/scenario.c proto/proto.c proto/proto_names.c proto/proto_text.c \
                    firmware/comm/cpm_wire.c firmware/core/command.c \
-                   firmware/vf/vf_spec.c firmware/vf/vf_spline.c firmware/control/ctl_params.c $(wildcard firmware/kin/*.c)
-FUZZ_SRC_config := firmware/core/config.c firmware/core/numlist.c
+                   firmware/vf/vf_spec.c firmware/vf/vf_spline.c firmware/control/ctl_params.c \
+                   firmware/nav/trk_law.c $(wildcard firmware/kin/*.c)
+# config.c takes TRK's defaults from the tracking law (nav/trk_law.c)
+FUZZ_SRC_config := firmware/core/config.c firmware/core/numlist.c firmware/nav/trk_law.c $(FUZZ_KIN)
 FUZZ_LIBS_config := -linih
 
 FUZZ_HDR := $(wildcard firmware/*/*.h hal/*.h hal/include/*.h proto/*.h proto/*.def sim_hal/pa10-sim/*.h)
