@@ -241,6 +241,7 @@ typedef struct {
     int inj_fts_nan;            /* the next FT sample is NaN */
     int inj_lost_writes;        /* writes still to lose */
     uint32_t inj_nav_occluded;  /* bit b: body b occluded */
+    double inj_enc_offset[HAL_NJ]; /* added to the joint angle read [rad] (HAL_INJECT_ENCODER_OFFSET) */
 
     plant_rng rng_fts, rng_hand, rng_nav;
     render_egl render;
@@ -1012,7 +1013,7 @@ static int plant_robot_read(hal_instance *inst, hal_robot_state *st)
         if (q <= m->jnt_range[2 * j] + plant_cfg.limit_eps ||
             q >= m->jnt_range[2 * j + 1] - plant_cfg.limit_eps)
             bits |= HAL_DRV_LIMIT;
-        st->q[j] = q;
+        st->q[j] = q + s->inj_enc_offset[j];
         st->qd[j] = s->d->qvel[j];
         st->tau[j] = s->tau[j];
         st->drive[j] = bits;
@@ -1236,6 +1237,11 @@ static int plant_sim_inject(hal_instance *inst, hal_inject_kind kind, int arg)
         return HAL_OK;
     case HAL_INJECT_STOP_WRITES:
         s->inj_lost_writes = arg;
+        return HAL_OK;
+    case HAL_INJECT_ENCODER_OFFSET:
+        if (HAL_INJECT_ENC_JOINT(arg) >= HAL_NJ)
+            return HAL_EINVAL;
+        s->inj_enc_offset[HAL_INJECT_ENC_JOINT(arg)] = HAL_INJECT_ENC_MDEG(arg) * 1e-3 * M_PI / 180.0;
         return HAL_OK;
     default:
         return HAL_EINVAL;

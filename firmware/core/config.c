@@ -1,6 +1,7 @@
 /*
  * config.c - defaults, the INI keys (one table), validation. See config.h.
  */
+#include "nav/nav_check.h"
 #include "config.h"
 
 #include "nav/trk_law.h"
@@ -88,6 +89,10 @@ void config_defaults(modicas_config *c)
     c->fts_range_t = 50.0;
     c->fts_stale_time = 0.005;
     c->nav_timeout = 0.1;
+    c->nav_mismatch_pos = 3e-3;
+    c->nav_mismatch_ang = 1.5 * DEG;
+    c->nav_mismatch_latency = 0.1;
+    c->nav_mismatch_frames = 3;
     c->ik = IK_ADJOINT;
     c->cmd_timeout = 0.1;
     c->ptp_kp = 20.0;
@@ -203,6 +208,10 @@ static const key_desc keys[] = {
     D("fts", "stale_ms", fts_stale_time, 1, 1e-3, 0.0, 1000.0),
     D("loops", "hpl_nav_timeout_ms", nav_timeout, 1, 1e-3, 0.0, 10000.0),
     { "nav", "registration", K_STRING, OFF(nav_registration_file), 1, 1, 0, 0, CFG_PATH_LEN },
+    D("nav", "mismatch_mm", nav_mismatch_pos, 1, 1e-3, 0.0, 1000.0),
+    D("nav", "mismatch_deg", nav_mismatch_ang, 1, DEG, 0.0, 180.0),
+    D("nav", "mismatch_latency_ms", nav_mismatch_latency, 1, 1e-3, 1.0, 250.0),
+    { "nav", "mismatch_frames", K_INT, OFF(nav_mismatch_frames), 1, 1, 1, 1000, 0 },
     { "control", "ik", K_IK, OFF(ik), 1, 1, 0, 0, 0 },
     D("trk", "kp_pos", trk_kp_pos, 1, 1.0, 0.1, 200.0),
     D("trk", "kp_ori", trk_kp_ori, 1, 1.0, 0.1, 200.0),
@@ -401,6 +410,12 @@ int config_validate(const modicas_config *c, char *err, size_t errlen)
                  "[loops] hpl_nav_timeout_ms must be 0 (off) or above the camera's latency plus two "
                  "frames and two loop periods (%g ms)",
                  1e3 * (c->nav_latency + 2.0 / c->nav_rate_hz + 2.0 * nav_period));
+        return -1;
+    }
+    /* the redundancy check's (stamp, q) ring (nav/nav_check.h) must span the latency limit */
+    if (c->nav_mismatch_latency > (NAV_CHECK_RING - 2) * period) {
+        snprintf(err, errlen, "[nav] mismatch_latency_ms must be at most %g ms at this rate (the joint history)",
+                 1e3 * (NAV_CHECK_RING - 2) * period);
         return -1;
     }
     double fts_rate = c->rate_hz / c->fts_divider;

@@ -112,6 +112,10 @@ typedef struct {
     double nav_timeout;          /* [s] HPL-NAV: no camera frame for this long is FAULT_NAV (0: off) */
     char nav_registration_file[CFG_PATH_LEN]; /* [nav] registration: read at INIT ("" = none;
                                    firmware/nav/nav_registration.h) */
+    double nav_mismatch_pos;     /* [nav] mismatch_mm: encoder/camera position error that counts [m] (0: off) */
+    double nav_mismatch_ang;     /* [nav] mismatch_deg [rad] (0: off) */
+    double nav_mismatch_latency; /* [nav] mismatch_latency_ms: older camera frames count [s] */
+    int nav_mismatch_frames;     /* [nav] mismatch_frames: this many in a row: FAULT_NAV_MISMATCH */
 
     /* [control] */
     ik_method ik;

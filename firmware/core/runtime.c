@@ -233,6 +233,8 @@ static void take_sim_events(modicas_runtime *rt)
 /* The navigation instance (docs/ndi.md): [hal] nav "" takes the arm's if it
  * has a navigation system, "none" none, another name opens that instance
  * with the arm's options plus the tracker's address and tool files. */
+static void nav_check_init_from_cfg(modicas_runtime *rt);
+
 static int open_nav(modicas_runtime *rt, const hal_options *arm, char *err, size_t errlen)
 {
     const char *name = rt->cfg.nav;
@@ -375,6 +377,7 @@ int runtime_open(modicas_runtime *rt, const modicas_config *cfg, char *err, size
         return -1;
     }
     hpl_nav_init(&rt->nav, rt->cfg.nav_timeout);
+    nav_check_init_from_cfg(rt);
     /* Hardware is up and the defaults are set: the initialization state is
      * done; wait for a host in the configuration state. */
     rt->state = SYS_CONFIG;
@@ -411,6 +414,7 @@ static int tasks_start(modicas_runtime *rt, char *why, size_t why_len)
     }
     if (rt->task[TASK_HPL_NAV].enabled) {
         hpl_nav_init(&rt->nav, rt->cfg.nav_timeout);
+        rt->nav_chk.bad_run = 0; /* the (stamp, q) ring is kept: it runs in every state */
         rt->task[TASK_HPL_NAV].running = 1;
     }
     ctl_params cp = rt->rob.p;
@@ -431,6 +435,15 @@ static void tasks_stop(modicas_runtime *rt)
 }
 
 /* ---- faults ------------------------------------------------------------------------------- */
+
+/* The redundancy check's parameters from [nav] (config.c checked them). */
+static void nav_check_init_from_cfg(modicas_runtime *rt)
+{
+    nav_check_params p = { rt->cfg.nav_mismatch_pos, rt->cfg.nav_mismatch_ang,
+                           rt->cfg.nav_mismatch_latency, rt->cfg.nav_mismatch_frames };
+    if (nav_check_init(&rt->nav_chk, &p) != NAV_CHECK_OK)
+        nav_check_init(&rt->nav_chk, NULL); /* defaults (p is range-checked by config.c) */
+}
 
 /* Latches a fault. Recoverable: ramp to zero, then wait. Fatal: exit now. */
 static void raise_fault(modicas_runtime *rt, uint32_t bits, const char *reason)
@@ -964,6 +977,7 @@ int runtime_cycle(modicas_runtime *rt)
     }
     if (rt->state == SYS_RUNNING)
         check_drives(rt);
+    nav_check_record(&rt->nav_chk, rt->robot.stamp_ns, rt->robot.q);
 
     /* 3.-4. the high-priority loops, in priority order, at their rates */
     if (rt->state == SYS_RUNNING) {
@@ -985,6 +999,11 @@ int runtime_cycle(modicas_runtime *rt)
                 raise_fault(rt, FAULT_NAV | FAULT_TASK,
                             nr == HPL_NAV_E_TIMEOUT ? "navigation system: no camera frame within the timeout"
                                                     : "navigation system: read failed");
+            /* encoder/camera redundancy: off without a [robot] registration */
+            if (rt->nav.frames && rt->nav_reg.has_robot &&
+                nav_check_frame(&rt->nav_chk, &rt->kin, &rt->nav_reg, &rt->nav.last) == NAV_CHECK_MISMATCH &&
+                !(rt->faults & FAULT_NAV_MISMATCH))
+                raise_fault(rt, FAULT_NAV_MISMATCH | FAULT_TASK, rt->nav_chk.reason);
         }
     }
 

@@ -62,6 +62,7 @@
 #include "fts/hpl_fts.h"
 #include "nav/hpl_nav.h"
 #include "nav/nav_registration.h"
+#include "nav/nav_check.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -161,6 +162,7 @@ typedef struct {
     tcl_rob rob;
     hpl_fts fts;
     hpl_nav nav;
+    nav_check nav_chk;              /* encoder/camera redundancy (nav/nav_check.h) */
     nav_registration nav_reg;       /* [nav] registration, read at start-up (TRK, redundancy) */
 
     hal_robot_state robot;

@@ -156,7 +156,17 @@ static int parse_line(char *line, scenario_event *ev, char *err, size_t errlen)
         };
         if (rest.n < 2)
             ERR("FAULT needs a kind: drive, read, fts-stale, fts-nan, lose-writes, nav-silent, "
-                "nav-occlude");
+                "nav-occlude, encoder-offset");
+        if (strcasecmp(rest.tok[1], "encoder-offset") == 0) {
+            /* FAULT encoder-offset J DEG: joint J (1..6) reads DEG more (mujoco) */
+            double j = 0, d = 0;
+            if (rest.n != 4 || num(rest.tok[2], &j) != 0 || num(rest.tok[3], &d) != 0 ||
+                !(j >= 1 && j <= 6) || j != floor(j) || !(fabs(d) <= 8000.0))
+                ERR("FAULT encoder-offset needs a joint 1..6 and an offset in degrees (|DEG| <= 8000)");
+            ev->fault = HAL_INJECT_ENCODER_OFFSET;
+            ev->fault_arg = HAL_INJECT_ENC_ARG((int)j - 1, (int)lround(d * 1e3));
+            return 0;
+        }
         for (size_t i = 0; i < sizeof(f) / sizeof(f[0]); i++) {
             if (strcasecmp(rest.tok[1], f[i].name) != 0)
                 continue;

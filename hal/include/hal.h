@@ -170,9 +170,17 @@ typedef enum {
     HAL_INJECT_FTS_NAN = 4,         /* next FT sample is NaN */
     HAL_INJECT_STOP_WRITES = 5,     /* arg: the next arg writes are lost (drive watchdog) */
     HAL_INJECT_NAV_SILENT = 6,      /* arg: control periods without a new camera frame */
-    HAL_INJECT_NAV_OCCLUDE = 7      /* arg: bit b set: body b (hal_nav_index) occluded
+    HAL_INJECT_NAV_OCCLUDE = 7,     /* arg: bit b set: body b (hal_nav_index) occluded
                                        (HAL_NAV_B_MISSING) until injected again; 0 clears */
+    HAL_INJECT_ENCODER_OFFSET = 8   /* arg: HAL_INJECT_ENC_ARG(joint, millideg): the joint angle
+                                       read reports this offset (mujoco only; 0 mdeg clears) */
 } hal_inject_kind;
+/* HAL_INJECT_ENCODER_OFFSET's arg: joint 0..5 in bits 24..26, the offset in
+ * millidegrees + 2^23 in bits 0..23 (|offset| < 8388 deg). */
+#define HAL_INJECT_ENC_BIAS (1 << 23)
+#define HAL_INJECT_ENC_ARG(joint, mdeg) (((joint) << 24) | ((int)(mdeg) + HAL_INJECT_ENC_BIAS))
+#define HAL_INJECT_ENC_JOINT(arg) ((arg) >> 24)
+#define HAL_INJECT_ENC_MDEG(arg) (((arg) & 0xffffff) - HAL_INJECT_ENC_BIAS)
 
 /* The simulated patient's motion (sim_patient; docs/plant.md, "Patient").
  * The patient's pose is p(t) = p_rest + shift + v_drift (t - t_drift)

@@ -43,9 +43,36 @@ bool cameraPose(kin_pose *out) {
   return ok;
 }
 
+// flange_T_marker: the site "tool_marker" in the site "flange" (q = 0), so
+// that the encoder/camera redundancy check (nav_check.h) sees a true registration.
+bool markerPose(kin_pose *out) {
+  char err[512] = "";
+  mjModel *m = mj_loadXML(kModelPath, nullptr, err, sizeof err);
+  if (!m) return false;
+  mjData *d = mj_makeData(m);
+  mj_kinematics(m, d);
+  int f = mj_name2id(m, mjOBJ_SITE, "flange"), k = mj_name2id(m, mjOBJ_SITE, "tool_marker");
+  bool ok = f >= 0 && k >= 0;
+  if (ok) {
+    using M = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
+    M Rf(d->site_xmat + 9 * f), Rk(d->site_xmat + 9 * k);
+    Eigen::Vector3d pf(d->site_xpos + 3 * f), pk(d->site_xpos + 3 * k);
+    M R = Rf.transpose() * Rk;
+    Eigen::Vector3d p = Rf.transpose() * (pk - pf);
+    for (int r = 0; r < 3; r++) {
+      for (int c = 0; c < 3; c++) out->R.m[r][c] = R(r, c);
+      out->p.v[r] = p(r);
+    }
+  }
+  mj_deleteData(d);
+  mj_deleteModel(m);
+  return ok;
+}
+
 std::function<void(modicas_runtime &)> registered() {
   return [](modicas_runtime &rt) {
     ASSERT_TRUE(cameraPose(&rt.nav_reg.base_T_cam));
+    ASSERT_TRUE(markerPose(&rt.nav_reg.flange_T_marker));
     rt.nav_reg.has_robot = 1;
   };
 }
