@@ -121,7 +121,16 @@ int nav_check_frame(nav_check *c, const pa10_kin_params *kp, const nav_registrat
     uint64_t oldest = c->ring[(c->head + NAV_CHECK_RING - c->count) % NAV_CHECK_RING].stamp_ns;
     if (f->stamp_ns < oldest && (double)(newest - oldest) * 1e-9 < c->p.max_latency)
         return NAV_CHECK_SKIP; /* the ring is younger than the limit (just started) */
-    if (c->latency > c->p.max_latency || nav_check_q_at(c, f->stamp_ns, q) != 0) {
+    if (f->stamp_ns > newest) {
+        /* stamped after the newest joint sample (stamps taken on arrival,
+         * another clock's jitter): the newest q, unless far ahead */
+        if (-c->latency > c->p.max_latency) {
+            snprintf(what, sizeof(what), "camera frame stamped %.1f ms ahead of the joints (limit %.1f ms)",
+                     -1e3 * c->latency, 1e3 * c->p.max_latency);
+            return count_bad(c, what);
+        }
+        memcpy(q, c->ring[(c->head + NAV_CHECK_RING - 1) % NAV_CHECK_RING].q, sizeof(q));
+    } else if (c->latency > c->p.max_latency || nav_check_q_at(c, f->stamp_ns, q) != 0) {
         snprintf(what, sizeof(what), "camera frame %.1f ms old (limit %.1f ms)", 1e3 * c->latency,
                  1e3 * c->p.max_latency);
         return count_bad(c, what);

@@ -12,7 +12,9 @@
  * cycle fills (nav_check_record, one entry a cycle). Errors: the position
  * difference |p_meas - p_pred| [m] and the angle of R_pred^T R_meas [rad].
  * A frame whose capture time is older than the ring, or older than
- * max_latency before the newest entry, fails the latency check. A frame
+ * max_latency before the newest entry, fails the latency check; one stamped
+ * after the newest entry takes the newest q (up to max_latency ahead; more
+ * fails the check too: the clocks disagree). A frame
  * beyond pos_max or ang_max, or failing the latency check, counts; `frames`
  * such frames in a row are a mismatch (NAV_CHECK_MISMATCH, with the reason
  * naming the error in mm / deg). A good frame resets the count.

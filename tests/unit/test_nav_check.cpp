@@ -18,6 +18,7 @@
 
 extern "C" {
 #include "nav/nav_check.h"
+#include "kin/kin_quat.h"
 }
 
 using namespace modicas_test;
@@ -120,6 +121,58 @@ TEST(NavCheck, InterpolatesTheJointHistoryAndRejectsStampsOutsideIt) {
   EXPECT_EQ(nav_check_q_at(&c, 43000000u, q), -1) << "older than the ring (44 ms is the oldest)";
   ASSERT_EQ(nav_check_q_at(&c, 44000000u, q), 0);
   EXPECT_NEAR(q[5], 5 + 88.0, 1e-12);
+  // frames checked against this history: the robot's RB where FK(q) and an
+  // identity registration put it, stamped in the past, the future, too far
+  {
+    pa10_kin_params kp;
+    pa10_kin_params_default(&kp);
+    nav_registration reg;
+    nav_registration_clear(&reg);
+    kin_pose_identity(&reg.base_T_cam);
+    kin_pose_identity(&reg.flange_T_marker);
+    reg.has_robot = 1;
+    nav_check c2;
+    ASSERT_EQ(nav_check_init(&c2, &p), NAV_CHECK_OK);
+    const double q0[6] = {0.1, 0.5, 1.4, 0.2, 0.9, -0.3};
+    for (int k = 0; k <= 100; k++) nav_check_record(&c2, (uint64_t)k * 1000000u, q0);
+    pa10_fk fk;
+    ASSERT_EQ(pa10_fk_compute(&kp, q0, &fk), 0);
+    hal_nav_frame f{};
+    f.n_bodies = 3;
+    f.body[HAL_NAV_ROBOT].valid = 1;
+    for (int i = 0; i < 3; i++) f.body[HAL_NAV_ROBOT].p[i] = fk.base_T_ee.p.v[i];
+    kin_quat qq;
+    kin_rot_to_quat(&fk.base_T_ee.R, &qq);
+    double qa[4] = {qq.w, qq.x, qq.y, qq.z};
+    for (int i = 0; i < 4; i++) f.body[HAL_NAV_ROBOT].q[i] = qa[i];
+    f.seq = 1;
+    f.stamp_ns = 80000000u;  // 20 ms old
+    EXPECT_EQ(nav_check_frame(&c2, &kp, &reg, &f), NAV_CHECK_OK);
+    EXPECT_LT(c2.pos_err, 1e-12);
+    EXPECT_NEAR(c2.latency, 0.020, 1e-12);
+    EXPECT_EQ(nav_check_frame(&c2, &kp, &reg, &f), NAV_CHECK_SKIP) << "the same seq again";
+    f.seq = 2;
+    f.stamp_ns = 105000000u;  // 5 ms ahead: the newest q
+    EXPECT_EQ(nav_check_frame(&c2, &kp, &reg, &f), NAV_CHECK_OK);
+    EXPECT_EQ(c2.bad_run, 0);
+    // 4 mm off along x: bad, the third in a row is the mismatch
+    f.body[HAL_NAV_ROBOT].p[0] += 4e-3;
+    for (uint32_t k = 3; k <= 5; k++) {
+      f.seq = k;
+      f.stamp_ns = 90000000u;
+      EXPECT_EQ(nav_check_frame(&c2, &kp, &reg, &f), k < 5 ? NAV_CHECK_OK : NAV_CHECK_MISMATCH);
+    }
+    EXPECT_NEAR(c2.pos_err, 4e-3, 1e-9);
+    EXPECT_NE(std::string(c2.reason).find("4.00 mm"), std::string::npos) << c2.reason;
+    f.body[HAL_NAV_ROBOT].p[0] -= 4e-3;
+    f.seq = 6;  // a good frame ends the run
+    EXPECT_EQ(nav_check_frame(&c2, &kp, &reg, &f), NAV_CHECK_OK);
+    EXPECT_EQ(c2.bad_run, 0);
+    f.seq = 7;
+    f.stamp_ns = 300000000u;  // 200 ms ahead: the clocks disagree, a bad frame
+    EXPECT_EQ(nav_check_frame(&c2, &kp, &reg, &f), NAV_CHECK_OK);
+    EXPECT_EQ(c2.bad_run, 1);
+  }
   // bad parameters
   nav_check_params bad = p;
   bad.frames = 0;
