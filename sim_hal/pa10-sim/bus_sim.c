@@ -148,7 +148,8 @@ int bus_sim_open(bus_sim *b, const bus_sim_options *o, const fi_event *ev, int n
     }
     if (nev > FI_MAX)
         nev = FI_MAX;
-    memcpy(b->ev, ev, sizeof(fi_event) * (size_t)nev);
+    if (nev > 0) /* ev may be NULL with no events */
+        memcpy(b->ev, ev, sizeof(fi_event) * (size_t)nev);
     b->nev = nev;
     for (int j = 0; j < 6; j++)
         drive_node_init(&b->drive[j], j, 1);
